@@ -1,7 +1,8 @@
 """Typed interfaces and frozen value types: what control code is written against.
 
 Each kind of device has one `typing.Protocol` and value types with units in their field names,
-one module per kind (core, gripper, hand, i2c, streams, ranging), all re-exported here. Concrete
+one module per kind (core, gripper, hand, arm, i2c,
+streams, ranging), all re-exported here. Concrete
 drivers satisfy them structurally; control imports only this package and
 `graspio.drivers.errors`, so it runs the same on emulated and real ports.
 
@@ -10,6 +11,7 @@ The lifecycle follows ros2_control: ``open`` (the link is up, nothing moves) -> 
 ``close`` (stopped, link down).
 """
 
+from graspio.drivers.interfaces.arm import Arm, ArmLimits, ArmState, Frame, Pose
 from graspio.drivers.interfaces.core import Clock, FaultInfo, Lifecycle, LifecycleState
 from graspio.drivers.interfaces.gripper import (
     Gripper,
@@ -55,9 +57,13 @@ from graspio.protocols.vl6180x import RangeStatus
 __all__ = [
     "ALL_DIGITS",
     "FINGERS",
+    "Arm",
+    "ArmLimits",
+    "ArmState",
     "Clock",
     "FaultInfo",
     "FingerState",
+    "Frame",
     "Gripper",
     "GripperMotion",
     "GripperState",
@@ -69,6 +75,7 @@ __all__ = [
     "LifecycleState",
     "MoveOutcome",
     "MoveResult",
+    "Pose",
     "ProximityFinger",
     "ProximitySample",
     "ProximitySensor",

@@ -263,11 +263,20 @@ class PtyGroup(_Closable):
     on that thread. A self-pipe wakes the loop at once when a host closes.
 
     Closing the group closes its hosts; closing one host only takes it out of the loop, which
-    ends when no host is left.
+    ends when no host is left. ``tick`` (optional) runs on the loop thread before the hosts are
+    served, each time round, and returns the seconds until it wants to run again: a pybullet
+    world stepped in real time beside its devices, so every world call stays on one thread.
     """
 
-    def __init__(self, hosts: Iterable[PtyHost], *, name: str | None = None) -> None:
+    def __init__(
+        self,
+        hosts: Iterable[PtyHost],
+        *,
+        name: str | None = None,
+        tick: Callable[[], float] | None = None,
+    ) -> None:
         self.hosts = tuple(hosts)
+        self._tick = tick
         self._name = name or "graspio-pty-group:" + ",".join(h.path for h in self.hosts)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -327,6 +336,8 @@ class PtyGroup(_Closable):
         wake_r = self._wake_r
         while hosts and not stop.is_set():
             timeout = IDLE_WAIT_S
+            if self._tick is not None:
+                timeout = min(timeout, max(self._tick(), 0.0))
             rlist = [wake_r]
             wlist = []
             for host in hosts:

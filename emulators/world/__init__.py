@@ -1,0 +1,1 @@
+"""The pybullet world behind the emulators: the one place that imports pybullet."""
