@@ -7,7 +7,7 @@ import json
 import sys
 from typing import Any
 
-from graspio.tools import bench_barrett, bench_robotiq, bench_sensors
+from graspio.tools import bench_barrett, bench_robotiq, bench_sensors, bench_world
 
 
 def add_parser(commands: Any) -> None:
@@ -16,6 +16,7 @@ def add_parser(commands: Any) -> None:
     bench_robotiq.add_parser(names)
     bench_barrett.add_parser(names)
     bench_sensors.add_parser(names)
+    bench_world.add_parser(names)
     parser.set_defaults(run=run)
 
 

@@ -25,7 +25,10 @@ from typing import Any
 from graspio.drivers.interfaces import Arm, Clock, Gripper, Pose, TactilePadSensor
 from graspio.drivers.robotiq import RobotiqGripper
 from graspio.drivers.tactile_pads import TactilePads
+from graspio.emulators.world.build import BuiltWorld
 from graspio.emulators.world.objects import ObjectSpec
+from graspio.emulators.world.robotiq_2f85 import Robotiq2F85
+from graspio.emulators.world.robotiq_2f85_coverage import contact_coverage
 from graspio.emulators.world.scene import Scene
 from graspio.tools.lockstep import LockstepRig, lockstep_rig
 
@@ -119,31 +122,80 @@ class TrialResult:
     sim_s: float
 
 
+def _coverage_at(rig: LockstepRig, pose: Pose) -> tuple[float, float]:
+    hand = rig.built.hand
+    assert isinstance(hand, Robotiq2F85)
+    hand.wrist.teleport(pose.position_m, hand.wrist.quaternion(pose.rpy_rad))
+    return contact_coverage(hand)
+
+
+def _search(coverage: Callable[[float], float], target: float, far_mm: float) -> float:
+    """The smallest shift (mm, 0..far) at which ``coverage`` falls to ``target`` (it falls as
+    the shift grows); bisection to 0.1 mm."""
+    if coverage(0.0) <= target:
+        return 0.0
+    lo, hi = 0.0, far_mm
+    while hi - lo > 0.1:
+        mid = (lo + hi) / 2
+        if coverage(mid) > target:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+CoverageFn = Callable[[Pose], tuple[float, float]]
+"""(coverage in z, coverage in y) of the sensing area with the gripper at a pose."""
+
+
 def trial_pose(
-    obj: ObjectSpec, config: Config, rng: random.Random
+    obj: ObjectSpec, config: Config, rng: random.Random, coverage: CoverageFn | None = None
 ) -> tuple[Pose, float, float, float]:
-    """The shifted grasp pose (tool frame, world base) and the (y, z, beta) shifts applied."""
+    """The shifted grasp pose (tool frame, world base) and the (y, z, beta) shifts applied.
+
+    z: the gripper is raised until the object's contact band (``contact_z_mm``) covers the
+    configuration's fraction of the 22 mm sensing area at the fingertip end; y: moved sideways
+    (to a side drawn from ``rng``) until the band ``contact_y_mm`` covers that fraction at one
+    edge; yz: each by what alone gives that coverage. beta: turned about the vertical through the
+    object's grasp centre; y-beta: turned so, then moved along the turned pads: by the y shift
+    for a round object (``round = true``: turning it changes nothing), while a turned box's
+    band no longer lines up with the pads, so the shift is searched until the less covered pad
+    has that coverage where it would touch (``coverage``, `contact_coverage`). An object without
+    bands is always probed that way."""
     extra: Mapping[str, Any] = obj.extra
-    ox, oy, _oz = (v / 1000 for v in obj.position_mm)
-    z_mm = float(extra["grasp_z_mm"])
-    band_z = [float(v) for v in extra["contact_z_mm"]]
-    band_y = [float(v) for v in extra["contact_y_mm"]]
+    ox, oy, oz = (v / 1000 for v in obj.position_mm)
+    z0 = float(extra["grasp_z_mm"])
+    side = rng.choice((-1.0, 1.0))
+    beta = rng.choice((-1.0, 1.0)) * config.beta_deg if config.beta_deg else 0.0
+    yaw = math.radians(beta)
+
+    def pose_at(shift_y_mm: float, shift_z_mm: float) -> Pose:
+        dx = -math.sin(yaw) * shift_y_mm / 1000
+        dy = math.cos(yaw) * shift_y_mm / 1000
+        return Pose((ox + dx, oy + dy, (z0 + shift_z_mm) / 1000), (math.pi, 0.0, yaw))
+
+    def probe() -> CoverageFn:
+        if coverage is None:
+            raise ValueError(f"object {obj.name!r} has no contact bands and no coverage probe")
+        return coverage
+
     shift_z = 0.0
-    if config.z:
-        top = obj.position_mm[2] + band_z[1]
-        z_new = top - SENSING_MM * config.z + SENSING_MM / 2
-        shift_z = z_new - z_mm
-        z_mm = z_new
+    if config.z and "contact_z_mm" in extra:
+        top = oz * 1000 + float(extra["contact_z_mm"][1])
+        shift_z = top - SENSING_MM * config.z + SENSING_MM / 2 - z0
+    elif config.z:
+        fn = probe()
+        shift_z = _search(lambda s: fn(pose_at(0.0, s))[0], config.z, 80.0)
     shift_y = 0.0
-    if config.y:
-        side = rng.choice((-1.0, 1.0))
-        edge = band_y[1] if side > 0 else -band_y[0]
+    turned_box = bool(beta) and not extra.get("round", False)
+    if config.y and "contact_y_mm" in extra and not turned_box:
+        band = [float(v) for v in extra["contact_y_mm"]]
+        edge = band[1] if side > 0 else -band[0]
         shift_y = side * (edge - SENSING_MM * config.y + SENSING_MM / 2)
-    beta = 0.0
-    if config.beta_deg:
-        beta = rng.choice((-1.0, 1.0)) * config.beta_deg
-    pose = Pose((ox, oy + shift_y / 1000, z_mm / 1000), (math.pi, 0.0, math.radians(beta)))
-    return pose, shift_y, shift_z, beta
+    elif config.y:
+        fn = probe()
+        shift_y = side * _search(lambda s: fn(pose_at(side * s, 0.0))[1], config.y, 250.0)
+    return pose_at(shift_y, shift_z), shift_y, shift_z, beta
 
 
 GraspFn = Callable[[Gripper, TactilePadSensor, Arm, Clock, bool], Any]
@@ -155,7 +207,6 @@ def run_trial(
 ) -> TrialResult:
     rng = random.Random(spec.trial_seed)
     obj = scene.object(spec.obj)
-    pose, shift_y, shift_z, beta = trial_pose(obj, CONFIG_BY_NAME[spec.config], rng)
     with lockstep_rig(
         scene,
         devices=("robotiq", "tactile-pads"),
@@ -163,6 +214,9 @@ def run_trial(
         timing=timing,
         seed=spec.trial_seed % (2**31),
     ) as rig:
+        pose, shift_y, shift_z, beta = trial_pose(
+            obj, CONFIG_BY_NAME[spec.config], rng, lambda pose: _coverage_at(rig, pose)
+        )
         return _run(rig, spec, obj, pose=pose, shifts=(shift_y, shift_z, beta), grasp=grasp)
 
 
@@ -199,7 +253,7 @@ def _run(
         report = grasp(gripper, pads, arm, rig.clock, spec.reactive)
         rig.clock.sleep(HOLD_S)
         lift_mm = (world.position_m(obj.name)[2] - start_z) * 1000
-        between = _between_pads(rig, obj.name)
+        between = between_pads(rig.built, obj.name)
     finally:
         pads.close()
         gripper.close()
@@ -217,14 +271,12 @@ def _run(
     )
 
 
-def _between_pads(rig: LockstepRig, name: str) -> bool:
+def between_pads(built: BuiltWorld, name: str) -> bool:
     """World truth: the object touches both fingers."""
-    world = rig.built.world
-    hand = rig.built.hand
+    hand = built.hand
     assert hand is not None
-    body = world.body(name)
-    touching = [
-        bool(world.p.getContactPoints(bodyA=hand.body, bodyB=body, linkIndexA=link))
-        for link in (0, 1)
-    ]
-    return all(touching)
+    body = built.world.body(name)
+    p = built.world.p
+    return all(
+        bool(p.getContactPoints(bodyA=hand.body, bodyB=body, linkIndexA=link)) for link in (0, 1)
+    )

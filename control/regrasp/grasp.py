@@ -83,7 +83,16 @@ class _Grasp:
             timeout_s=cfg.gripper_move_timeout_s,
             doing="closing at full force",
         )
-        maps = self._reader.fresh_maps(self.clock.now() + cfg.settle_timeout_s)
+        deadline = self.clock.now() + cfg.settle_timeout_s
+        maps = self._reader.fresh_maps(deadline)
+        # "Object detected" comes as the jaws stall; a frame sampled just before may show no
+        # pressure yet: read on (bounded) until both pads feel the grip it reports.
+        while (
+            result.object_detected
+            and not self._reader.both_in_contact(maps)
+            and self.clock.now() + 2 * cfg.frame_timeout_s < deadline
+        ):
+            maps = self._reader.fresh_maps(deadline)
         opening_mm = result.position_mm
         if not result.object_detected or closed_empty(opening_mm, cfg.closed_opening_mm):
             self._timeline.mark("done")

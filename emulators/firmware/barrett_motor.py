@@ -15,6 +15,12 @@ Barrett).
 - A packed-torque frame (``AA`` + 4 x 14 bits, §2.3) sets T from the slot PIDX names.
 - Control runs at ``1 / tick_s`` (1 kHz) on a fixed grid from ``start_s``; idle stretches are
   skipped. A SET between ticks is taken at the next tick.
+- A plant with physics of its own (the pybullet world) may follow the drive train: if it has
+  ``follow(finger, inner_rad, outer_rad, torque_limit_nm)`` (finger pucks) or
+  ``follow_spread(spread_rad)`` (the spread puck), the puck calls it at power-up and after every
+  control tick with the mechanism's angles and MT / IPNM (N m at the motor), and while its motor
+  runs the puck's next event is its next tick, so a real-time host runs every tick on time.
+  Optional and duck-typed: `AnalyticHandPlant` has neither and behaves as before.
 
 ``mech`` (the drive train) and ``motion`` (the motor control) are open for tests and for a world
 that draws the hand; drivers see only frames.
@@ -22,6 +28,7 @@ that draws the hand; drivers see only frames.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from math import floor
 
 from graspio.emulators.barrett_plant import AnalyticHandPlant, HandPlant
@@ -129,6 +136,9 @@ class HandPuck(Puck):
         self.pad = TactilePad(node_id - 10, self.plant, timing) if has_pad else None
         self._start_s = start_s
         self._ticks = 0
+        hook = "follow" if self.finger is not None else "follow_spread"
+        self._follow: Callable[..., object] | None = getattr(self.plant, hook, None)
+        self._tell_plant()
 
     # -- observation ---------------------------------------------------------------------------
 
@@ -215,8 +225,17 @@ class HandPuck(Puck):
             self.pad.reset()
 
     def _next_internal_s(self) -> float | None:
-        times = [t for t in (super()._next_internal_s(), self._pad_ready_s()) if t is not None]
+        candidates = (super()._next_internal_s(), self._pad_ready_s(), self._next_tick_s())
+        times = [t for t in candidates if t is not None]
         return min(times) if times else None
+
+    def _next_tick_s(self) -> float | None:
+        """For a following plant, the next control tick while the motor runs: its world moves
+        on its own clock, so a host wakes the puck for every tick instead of catching up later
+        against a world that has moved on. None otherwise (ticks are then run lazily)."""
+        if self._follow is None or not (self.awake and self.motion.active):
+            return None
+        return self._start_s + (self._ticks + 1) * self.timing.tick_s
 
     def _pad_ready_s(self) -> float | None:
         return None if self.pad is None else self.pad.next_ready_s()
@@ -237,3 +256,18 @@ class HandPuck(Puck):
                 return
             self._ticks += 1
             motion.tick(dt_s)
+            if self._follow is not None:
+                self._tell_plant()
+
+    def _tell_plant(self) -> None:
+        """Tell a following plant where the drive train is (see the module docstring)."""
+        follow = self._follow
+        if follow is None:
+            return
+        mech = self.mech
+        if isinstance(mech, FingerMechanism):
+            source = self.props if self.awake else self._defaults
+            ipnm, mt = source.get("IPNM", 0), abs(source.get("MT", 0))
+            follow(mech.finger, mech.inner_rad, mech.outer_rad, mt / ipnm if ipnm > 0 else 0.0)
+        else:
+            follow(mech.angle_rad)

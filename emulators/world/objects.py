@@ -113,7 +113,8 @@ def _shape_args(part: Part) -> dict[str, Any]:
 
 def _collision_shape(world: World, parts: Sequence[Part]) -> int:
     p = world.p
-    if len(parts) == 1 and parts[0].offset_mm == (0.0, 0.0, 0.0) and parts[0].rpy_deg == (0.0, 0.0, 0.0):
+    one = parts[0]
+    if len(parts) == 1 and one.offset_mm == (0.0, 0.0, 0.0) and one.rpy_deg == (0.0, 0.0, 0.0):
         args = _shape_args(parts[0])
         if "length" in args:  # createCollisionShape calls it height
             args["height"] = args.pop("length")

@@ -7,8 +7,8 @@ fingers on prismatic joints, 0..42.5 mm each (85 mm stroke), held centred by a g
 it is left out: the pads stay parallel and at one height.
 
 Each fingertip carries one of paper 003's pads (003_13855e38aa0055aa.txt §II): 11 x 11 taxels at
-2 mm pitch, a 22 x 22 mm sensing area on a 24 x 24 x 8 mm compliant pad whose edges are rounded
-(4 mm radius). Frames (the tool frame of drivers.interfaces.arm): the origin between the two pad
+2 mm pitch, a 22 x 22 mm sensing area on a 24 x 24 x 5 mm compliant pad whose edges are rounded
+(2.5 mm radius). Frames (the tool frame of drivers.interfaces.arm): the origin between the two pad
 centres, +z from the palm toward the fingertips, +x from the left pad (pad 0) to the right pad
 (pad 1), +y = z x x. Pad rows run along -z (row 0 at the fingertip), columns along +y (column 0 at
 the gripper's front, -y): framed-sensor-streams.md §4.
@@ -28,8 +28,11 @@ from graspio.emulators.world.wrist import SimWrist
 
 STROKE_MM = 85.0
 BODY_MASS_KG = 0.9
-FINGER_MASS_KG = 0.06
-PAD_THICKNESS_MM = 8.0
+FINGER_MASS_KG = 0.5
+"""The fingers' effective mass: 0.06 kg of links (PickNik's URDF) plus the drive's rotor inertia
+reflected through the lead screw, which dominates; a light finger under a 235 N force limit
+chatters against the object in the solver."""
+PAD_THICKNESS_MM = 5.0
 PAD_SIZE_MM = 24.0
 PAD_EDGE_RADIUS_MM = PAD_THICKNESS_MM / 2
 SENSING_MM = 22.0
@@ -41,6 +44,9 @@ PAD_FRICTION = 1.0
 LEFT, RIGHT = 0, 1
 SQUEEZE_CREEP_MM_S = 20.0
 """How fast stalled jaws close on if the object slips from between them (the slowest rSP)."""
+BRAKE_FACTOR = 5.0
+"""Pressing jaws moving faster than this many times the creep speed have lost the object: the
+motor's speed loop takes over (hysteresis, so solver jitter does not toggle the modes)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,6 +213,9 @@ class Robotiq2F85:
         self.command_force_n = 20.0
         self.command_speed_mm_s = 150.0
         self.squeezing = False
+        self.grip_limit_n: float | None = None
+        """Set by the pads' grip model: the most the fingers press with (N)."""
+        self._force_mode = False
         world.add_step_hook(self._drive)
         self._plants: dict[str, Any] = {}
 
@@ -237,17 +246,39 @@ class Robotiq2F85:
     def _drive(self, t_s: float, dt_s: float) -> None:
         p = self.world.p
         if self.squeezing:
-            # A current-limited motor stalled on the object: it presses with the force limit
-            # and, if the object goes, closes on at no more than the creep speed.
+            # A current-limited motor stalled on the object: each finger presses with the force
+            # limit (pure force control); if the object goes, the jaws close on no faster than
+            # the creep speed (velocity control with the same force limit brakes them).
+            force = self.command_force_n
+            if self.grip_limit_n is not None:
+                force = min(force, self.grip_limit_n)
             creep = SQUEEZE_CREEP_MM_S / 1000
-            p.setJointMotorControlArray(
-                self.body,
-                [LEFT, RIGHT],
-                p.VELOCITY_CONTROL,
-                targetVelocities=[creep, creep],
-                forces=[self.command_force_n, self.command_force_n],
-            )
-            return
+            speeds = [float(state[1]) for state in p.getJointStates(self.body, [LEFT, RIGHT])]
+            closing = max(speeds)
+            if self.opening_mm() <= 0.5:  # closed on nothing: hold at the end of the stroke
+                self.squeezing = False
+                self.command_opening_mm = 0.0
+            elif closing > BRAKE_FACTOR * creep or (not self._force_mode and closing > creep):
+                self._force_mode = False
+                p.setJointMotorControlArray(
+                    self.body,
+                    [LEFT, RIGHT],
+                    p.VELOCITY_CONTROL,
+                    targetVelocities=[creep, creep],
+                    forces=[force, force],
+                )
+                return
+            else:
+                if not self._force_mode:
+                    p.setJointMotorControlArray(
+                        self.body, [LEFT, RIGHT], p.VELOCITY_CONTROL, forces=[0.0, 0.0]
+                    )
+                    self._force_mode = True
+                p.setJointMotorControlArray(
+                    self.body, [LEFT, RIGHT], p.TORQUE_CONTROL, forces=[force, force]
+                )
+                return
+        self._force_mode = False
         target = (STROKE_MM - self.command_opening_mm) / 2000
         p.setJointMotorControlArray(
             self.body,

@@ -14,16 +14,14 @@ the object is, and the finger's contact normal force (pybullet's contact points)
 over the loaded taxels: rigid contact alone has no pressure area (sim-pybullet.md §2.3).
 
 The soft pads' grip (`PadGrip`, a world step hook): a compliant pad transmits at most
-``min(mu N, tau A)`` tangentially, A the area in contact. Far from a point load the adhesive
+``min(mu N, tau A)`` along its face, A the area in contact. Far from a point load the adhesive
 term tau A is the limit for elastomer skins, which is why a grasp on a sliver of the pad slips
-where a well-covered one holds: the premise of 003_13855e38aa0055aa.txt §III. The hook sets the
-pad's friction to that bound (and its torsional friction to a uniform patch's 2/3 mu_eff a)
-from the taxels in contact, at `GRIP_HZ`.
+where a well-covered one holds: the premise of 003_13855e38aa0055aa.txt §III. The bound is
+applied as the force the fingers physically press with (see `PadGrip`).
 """
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,18 +38,35 @@ RAY_START_MM = 2.5
 """Rays start this far behind the pad face (inside the pad, which they do not see), so their
 start is never within pybullet's 1 mm collision margin of an object (sim-pybullet.md §2.2)."""
 RAY_REACH_MM = 3.0
-COMPLIANCE_MM = 1.0
+COMPLIANCE_MM = 1.5
 """Depth of the pad's compliant layer: a surface this close to a taxel loads it."""
-CONTACT_GAP_MM = 0.3
-"""A taxel counts as in contact (for the grip area) within this of the object."""
 LAG_MM = 0.5
 """Commanded opening ahead of the physical jaws by more than this, with a finger touching:
 the jaws are stopped on an object."""
-PAD_SHEAR_STRENGTH_KPA = 20.0
+PAD_SHEAR_STRENGTH_KPA = 40.0
 """tau: the adhesive shear strength of the pads' elastomer skin (ours: soft silicone and
 polyurethane skins are quoted in the 10-50 kPa range at low pressure)."""
 PAD_MU = 1.0
-GRIP_HZ = 60
+GRIP_HZ = 30
+MIN_PRESS_N = 2.0
+
+
+EDGE_RINGS = 2
+"""The outer taxel ring carries no shear, and the grip ramps up over this many rings (2: the
+second ring from the rim counts half)."""
+
+
+def _grip_weight() -> FloatArray:
+    """Which taxels' area carries shear: all but the outer rings. At a compliant pad's free edge
+    the skin bulges and rolls instead of holding, so a contact there slips (the edge effect of
+    soft pads; ours, not measured on paper 003's sensors)."""
+    rows = np.minimum(np.arange(ROWS), np.arange(ROWS)[::-1])  # rings from the rim: 0, 1, ...
+    ring = np.minimum.outer(rows, np.minimum(np.arange(COLS), np.arange(COLS)[::-1]))
+    weight: FloatArray = np.clip(ring / EDGE_RINGS, 0.0, 1.0)
+    return weight
+
+
+GRIP_WEIGHT = _grip_weight()
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -118,16 +133,25 @@ class PadPlant:
         self._span_mm = RAY_START_MM + RAY_REACH_MM
         self._step = -1
         self._gaps = np.full((2, ROWS, COLS), np.inf)
-        self._hit_body = np.full((2, ROWS, COLS), -1, dtype=np.int64)
         self._pressure = np.zeros((2, ROWS, COLS))
         self.grip = PadGrip(self, shear_strength_kpa)
         gripper.world.add_step_hook(self.grip.on_step)
 
     def gaps_mm(self) -> FloatArray:
-        """(2, 11, 11): distance from each taxel's face to the nearest object (inf: none)."""
+        """(2, 11, 11): distance from each taxel's face to the nearest object (inf: none, or
+        the pad touches nothing)."""
         self._refresh()
         gaps: FloatArray = self._gaps
         return gaps
+
+    def contact_area_mm2(self, pad: int, max_age_steps: int = 0) -> float:
+        """The pad's gripping area in contact: each taxel counts by how far into the compliant
+        layer the object reaches (a taxel the object only grazes counts a little), the pad's
+        outer ring of taxels not at all (`GRIP_WEIGHT`); from a measurement at most
+        ``max_age_steps`` old."""
+        self._refresh(max_age_steps)
+        load = np.clip(1.0 - self._gaps[pad] / self.compliance_mm, 0.0, 1.0)
+        return float((load * GRIP_WEIGHT).sum()) * TAXEL_AREA_MM2
 
     def pad_pressure_kpa(self, pad_id: int, t_s: float) -> FloatArray:
         if pad_id not in (0, 1):
@@ -146,86 +170,93 @@ class PadPlant:
             )
         )
 
-    def _refresh(self) -> None:
+    def _refresh(self, max_age_steps: int = 0) -> None:
+        """Measure both pads, unless that was done at most ``max_age_steps`` steps ago. A pad
+        that touches nothing (no contact force) casts no rays: its gaps read inf."""
         world = self.gripper.world
-        if self._step == world.steps:
+        if 0 <= world.steps - self._step <= max_age_steps:
             return
         self._step = world.steps
         half = ROWS * COLS
-        results = []
-        for link in (0, 1):
-            results.extend(
-                world.p.rayTestBatch(
-                    self._starts[link * half : (link + 1) * half],
-                    self._ends[link * half : (link + 1) * half],
-                    parentObjectUniqueId=self.gripper.body,
-                    parentLinkIndex=link,
-                    collisionFilterMask=GROUP_OBJECT | GROUP_STATIC,
-                )
-            )
-        fractions = np.array([r[2] if r[0] >= 0 else np.inf for r in results])
-        bodies = np.array([r[0] for r in results], dtype=np.int64)
-        gaps = fractions * self._span_mm - RAY_START_MM
-        self._gaps = gaps.reshape(2, ROWS, COLS)
-        self._hit_body = bodies.reshape(2, ROWS, COLS)
-        load = np.clip(self.compliance_mm - self._gaps, 0.0, self.compliance_mm)
+        load = np.zeros((2, ROWS, COLS))
+        g = self.gripper
+        scale = 1.0
+        if g.squeezing and g.grip_limit_n is not None and g.grip_limit_n < g.command_force_n:
+            scale = g.command_force_n / g.grip_limit_n  # the motor's force, not the solver's
         for pad in (0, 1):
-            force = self.normal_force_n(pad)
-            total = float(load[pad].sum())
-            if force <= 0 or total <= 0:
+            force = self.normal_force_n(pad) * scale
+            if force <= 0:
+                self._gaps[pad] = np.inf
                 self._pressure[pad] = 0.0
                 continue
+            results = world.p.rayTestBatch(
+                self._starts[pad * half : (pad + 1) * half],
+                self._ends[pad * half : (pad + 1) * half],
+                parentObjectUniqueId=self.gripper.body,
+                parentLinkIndex=pad,
+                collisionFilterMask=GROUP_OBJECT | GROUP_STATIC,
+                numThreads=0,
+            )
+            fractions = np.array([r[2] if r[0] >= 0 else np.inf for r in results])
+            self._gaps[pad] = (fractions * self._span_mm - RAY_START_MM).reshape(ROWS, COLS)
+            load[pad] = np.clip(self.compliance_mm - self._gaps[pad], 0.0, self.compliance_mm)
+            total = float(load[pad].sum())
             # N over mm^2 is MPa: x 1000 for kPa.
-            self._pressure[pad] = force * load[pad] / total / TAXEL_AREA_MM2 * 1000.0
+            self._pressure[pad] = (
+                0.0 if total <= 0 else force * load[pad] / total / TAXEL_AREA_MM2 * 1000.0
+            )
 
 
 class PadGrip:
-    """The soft pads' friction bound, applied to the finger links at `GRIP_HZ`."""
+    """The soft pads' grip bound, applied to the jaws at `GRIP_HZ` while they press.
+
+    A pad transmits at most ``min(mu N, tau A)`` along its face. Rather than shrink the friction
+    coefficient under a 235 N squeeze (the solver then lets objects creep at any load), the
+    bound is applied as the physical pressing force: the fingers press with ``tau A / mu`` at
+    most, so that the nominal friction gives exactly the bound, while the pads' pressure maps
+    still carry the motor's commanded force (`PadPlant`). A pad pressed only on its rim (no
+    taxel inside the compliant band) grips with `MIN_PRESS_N`."""
 
     def __init__(self, pads: PadPlant, shear_strength_kpa: float) -> None:
         self.pads = pads
         self.tau_n_mm2 = shear_strength_kpa / 1000.0
         self._every = max(1, round(pads.gripper.world.config.physics_hz / GRIP_HZ))
-        self._mu_cache: dict[int, tuple[float, float]] = {}
-        self.last_mu = [PAD_MU, PAD_MU]
+        self._mu_cache: dict[int, float] = {}
+        self.last_press_n: float | None = None
 
-    def _object_friction(self, body: int) -> tuple[float, float]:
+    def _object_friction(self, body: int) -> float:
         cached = self._mu_cache.get(body)
         if cached is None:
             info = self.pads.gripper.world.p.getDynamicsInfo(body, -1)
-            cached = (max(float(info[1]), 1e-3), max(float(info[7]), 1e-6))
+            cached = max(float(info[1]), 1e-3)
             self._mu_cache[body] = cached
         return cached
 
-    def on_step(self, t_s: float, dt_s: float) -> None:
+    def bound_n(self) -> float | None:
+        """The pressing force (N) the pads' grip bound allows now, or None (no object)."""
         g = self.pads.gripper
-        if g.world.steps % self._every:
-            return
         p = g.world.p
+        bounds = []
         for link in (0, 1):
             contacts = [
                 c for c in p.getContactPoints(bodyA=g.body, linkIndexA=link) if c[2] != g.body
             ]
             if not contacts:
-                if self.last_mu[link] != PAD_MU:
-                    p.changeDynamics(g.body, link, lateralFriction=PAD_MU, spinningFriction=1.0)
-                    self.last_mu[link] = PAD_MU
                 continue
-            normal = sum(c[9] for c in contacts)
             body = max(contacts, key=lambda c: c[9])[2]
-            mu_obj, spin_obj = self._object_friction(body)
-            gaps = self.pads.gaps_mm()[link]
-            area_mm2 = float(np.count_nonzero(gaps <= CONTACT_GAP_MM)) * TAXEL_AREA_MM2
-            mu_nominal = PAD_MU * mu_obj
-            mu_eff = (
-                mu_nominal if normal <= 0 else min(mu_nominal, self.tau_n_mm2 * area_mm2 / normal)
-            )
-            radius_m = math.sqrt(area_mm2 / math.pi) / 1000.0
-            spin_eff = 2.0 / 3.0 * mu_eff * radius_m
-            p.changeDynamics(
-                g.body,
-                link,
-                lateralFriction=mu_eff / mu_obj,
-                spinningFriction=min(spin_eff / spin_obj, 1e3),
-            )
-            self.last_mu[link] = mu_eff / mu_obj
+            mu = PAD_MU * self._object_friction(body)
+            area_mm2 = self.pads.contact_area_mm2(link, max_age_steps=self._every)
+            bounds.append(self.tau_n_mm2 * area_mm2 / mu)
+        return None if not bounds else max(min(bounds), MIN_PRESS_N)
+
+    def on_step(self, t_s: float, dt_s: float) -> None:
+        g = self.pads.gripper
+        if not g.squeezing:
+            g.grip_limit_n = None
+            self.last_press_n = None
+            return
+        if g.world.steps % self._every and g.grip_limit_n is not None:
+            return
+        bound = self.bound_n()
+        g.grip_limit_n = bound
+        self.last_press_n = g.command_force_n if bound is None else min(bound, g.command_force_n)

@@ -121,7 +121,7 @@ def _scene_text(name_or_path: str | Path) -> tuple[str, str]:
         raise SceneError(
             f"unknown scene {name!r}; shipped scenes: {', '.join(SCENE_NAMES)} (or a .toml path)"
         )
-    ref = resources.files("graspio.emulators.world").joinpath("scenes", f"{name}.toml")
+    ref = resources.files("graspio.emulators.world.scenes").joinpath(f"{name}.toml")
     try:
         return ref.read_text(encoding="utf-8"), f"scene {name}"
     except OSError as err:  # a broken install: the package data is missing

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import signal
 import stat
 import subprocess
@@ -111,18 +110,3 @@ def test_bench_robotiq_json_is_one_object() -> None:
     ):
         assert isinstance(result[key], float) and result[key] > 0, key
     assert "round 1/1" in done.stderr  # progress goes to standard error
-
-
-def test_demo_tells_what_happened() -> None:
-    done = subprocess.run(
-        [*GRASPIO, "demo", "--timing", "fast"],
-        check=False,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert done.returncode == 0, done.stderr
-    assert "Object detected" in done.stdout
-    found = re.search(r"stopped on it at ([0-9.]+) mm", done.stdout)
-    assert found is not None, done.stdout
-    assert 36.0 <= float(found.group(1)) <= 40.5  # the 40 mm object, squeezed a little

@@ -1,0 +1,1 @@
+"""The scenes graspio ships, as TOML files (see graspio.emulators.world.scene)."""

@@ -1,0 +1,213 @@
+"""``graspio emulate DEVICE [DEVICE ...] --world SCENE``: devices fed by one pybullet world.
+
+The scene (a shipped name or a ``.toml`` path) is built with the world's time on the host clock
+(``time.monotonic``); each named device gets the plant the scene's hand gives it and the scene's
+``[devices.NAME]`` options. Every device has its own pty, and all of them are served by one
+`PtyGroup` whose ``tick`` steps the world in real time, so every pybullet call happens on the
+group's one thread.
+
+With one device the single-device contract holds (tools/emulate.py ``serve``): the port path (or
+the ``--link`` path) is the first line of standard output. With several, each device's path is
+printed on its own line in the order named, and ``--link`` names an existing folder in which each
+device's link is ``FOLDER/DEVICE``. Logs go to standard error. SIGINT or SIGTERM closes the group
+(removing the links) and the world, and the daemon exits 0. Bad arguments exit 2, as argparse's
+do: a device the scene's hand does not feed, an unknown scene, ``--link`` not a folder.
+
+argparse subcommands take one device name, so ``graspio`` routes an ``emulate`` command line that
+carries ``--world`` here (`world_argv`) before its normal subparsers see it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import logging
+import signal
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType
+
+from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
+
+log = logging.getLogger("graspio.emulate")
+
+USAGE = (
+    "graspio emulate DEVICE [DEVICE ...] --world NAME_OR_FILE [--link PATH] "
+    "[--timing {reference,fast}] [--seed N]"
+)
+GLOBAL_FLAGS = ("-v", "--verbose")
+
+
+def world_argv(argv: Sequence[str]) -> tuple[list[str], bool] | None:
+    """If ``argv`` (the command's arguments, program name excluded) is ``[-v] emulate ...
+    --world ...``, the arguments after ``emulate`` and whether ``-v`` was given; else None."""
+    verbose = False
+    for i, arg in enumerate(argv):
+        if arg in GLOBAL_FLAGS:
+            verbose = True
+            continue
+        if arg != "emulate":
+            return None
+        rest = list(argv[i + 1 :])
+        if any(a == "--world" or a.startswith("--world=") for a in rest):
+            return rest, verbose
+        return None
+    return None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="graspio emulate",
+        usage=USAGE,
+        description="Serve devices fed by one simulated world, each on its own pty.",
+        epilog="One device: its port path (or --link) is the first line of standard output. "
+        "Several: one path per line in the order named, and --link names a folder.",
+    )
+    parser.add_argument(
+        "devices", nargs="+", metavar="DEVICE", help="a device the scene's hand feeds"
+    )
+    parser.add_argument(
+        "--world",
+        required=True,
+        metavar="NAME_OR_FILE",
+        help="a shipped scene name (e.g. paper003) or a scene .toml file",
+    )
+    parser.add_argument(
+        "--link",
+        metavar="PATH",
+        help="one device: also make a symlink to its port at PATH; several: PATH is an "
+        "existing folder and each device's link is PATH/DEVICE",
+    )
+    parser.add_argument(
+        "--timing",
+        choices=("reference", "fast"),
+        default="reference",
+        help="device durations as on the device (reference) or scaled down (fast)",
+    )
+    parser.add_argument(
+        "--seed", type=int, metavar="N", help="noise seed for every device (default: the scene's)"
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log more to standard error")
+    return parser
+
+
+def _links(args: argparse.Namespace, parser: argparse.ArgumentParser) -> list[Path | None]:
+    names: list[str] = args.devices
+    if len(set(names)) != len(names):
+        parser.error(f"a device is named twice: {' '.join(names)}")
+    if args.link is None:
+        return [None] * len(names)
+    if len(names) == 1:
+        return [Path(args.link)]
+    folder = Path(args.link)
+    if not folder.is_dir():
+        parser.error(f"--link {args.link}: with several devices it must name an existing folder")
+    return [folder / name for name in names]
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """Build the world, serve the devices until SIGINT/SIGTERM, then close everything."""
+    # Imported here: the world imports pybullet, which no other graspio command needs.
+    from graspio.emulators.world.build import build_world  # noqa: PLC0415
+    from graspio.emulators.world.realtime import RealtimeStepper  # noqa: PLC0415
+    from graspio.emulators.world.scene import SceneError, load_scene  # noqa: PLC0415
+    from graspio.tools.world_devices import build_device  # noqa: PLC0415
+
+    names: list[str] = args.devices
+    links = _links(args, parser)
+    try:
+        scene = load_scene(args.world)
+    except SceneError as err:
+        parser.error(str(err))
+    seed = scene.seed if args.seed is None else args.seed
+    with contextlib.ExitStack() as stack:
+        try:
+            built = stack.enter_context(build_world(scene, start_s=time.monotonic()))
+        except SceneError as err:
+            parser.error(str(err))
+        fed = built.devices()
+        missing = [name for name in names if name not in fed]
+        if missing:
+            hand = "no hand" if scene.hand is None else f"the {scene.hand.model} hand"
+            parser.error(
+                f"scene {scene.name!r} ({hand}) does not feed {', '.join(missing)}; "
+                f"it feeds: {', '.join(fed) or 'nothing'}"
+            )
+        now = time.monotonic()
+        try:
+            devices = [
+                build_device(
+                    name,
+                    built.plant(name),
+                    scene.device_options(name),
+                    timing=args.timing,
+                    start_s=now,
+                    seed=seed,
+                )
+                for name in names
+            ]
+        except SceneError as err:
+            parser.error(str(err))
+        try:
+            hosts = [
+                stack.enter_context(PtyHost(device, link=link))
+                for device, link in zip(devices, links, strict=True)
+            ]
+        except OSError as err:
+            parser.error(f"cannot serve on a pty: {err}")
+        stepper = RealtimeStepper(built.world)
+        failed = threading.Event()
+
+        def tick() -> float:
+            try:
+                return stepper.tick()
+            except Exception:
+                log.exception("the world failed; shutting down")
+                failed.set()
+                raise
+
+        group = stack.enter_context(PtyGroup(hosts, name="graspio-world", tick=tick))
+        stepper.wake = group.wake
+        _serve(group, names=names, links=links, scene=scene.name, timing=args.timing, failed=failed)
+    return 1 if failed.is_set() else 0
+
+
+def _serve(
+    group: PtyGroup,
+    *,
+    names: Sequence[str],
+    links: Sequence[Path | None],
+    scene: str,
+    timing: str,
+    failed: threading.Event,
+) -> None:
+    """Start ``group``, print the paths in order, serve until SIGINT/SIGTERM (or ``failed``:
+    the world failed, or every device did)."""
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: FrameType | None) -> None:
+        log.info("signal %d: shutting down", signum)
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        group.start()
+        for name, host, link in zip(names, group.hosts, links, strict=True):
+            print(host.path if link is None else link, flush=True)
+            log.info(
+                "%s on %s%s, fed by world %s, %s timing",
+                name,
+                host.path,
+                f" (link {link})" if link is not None else "",
+                scene,
+                timing,
+            )
+        while not stop.wait(0.5) and not failed.is_set():
+            if all(host.closed for host in group.hosts):
+                log.error("every device has stopped; shutting down")
+                failed.set()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
