@@ -11,11 +11,16 @@ Direction. The gripper moves BY the correction vector: moving toward the side th
 brings the contact to the pads' centre. Contact only on rows 0-1 (the object barely between the
 fingertips) gives a negative pad-z shift, so the move is toward the fingertips, tool +z, deeper
 onto the object; contact only on columns 0-1 gives a negative pad-y shift, a move toward tool -y.
-beta is a rotation about tool +z; positive beta turns tool +x toward tool +y. So
+beta turns the gripper about tool +z, against the sign of l: with l > 0 the right pad (+x)
+touches further toward column 10 (tool +y) than the left, so an object lying across the pads
+is turned with its +y end toward the right pad, and lining the pads up with it turns tool +x
+toward tool -y, a negative rotation about tool +z. So
 
-    translation_m = (0, +dy_mm, -dz_mm) / 1000,   rotation_rpy_rad = (0, 0, +beta_rad),
+    translation_m = (0, +dy_mm, -dz_mm) / 1000,   rotation_rpy_rad = (0, 0, -beta_rad),
 
-x and the other two angles untouched (closing the jaws takes care of them, §III-B).
+x and the other two angles untouched (closing the jaws takes care of them, §III-B). Checked in
+the world: with the opposite sign a rolling pin turned 20 degrees against the pads ended 37
+degrees off.
 
 Limits. The translation's length is limited to ``max_translation_mm`` (15 mm by default, its
 direction kept) and beta to +-``max_rotation_rad`` (35 degrees): one grid shifts at most 5 cells
@@ -70,7 +75,7 @@ def tool_move(correction: Correction, limits: CorrectionLimits | None = None) ->
         clamped = True
     return ToolMove(
         translation_m=(0.0, y_mm / 1000.0, z_mm / 1000.0),
-        rotation_rpy_rad=(0.0, 0.0, beta),
+        rotation_rpy_rad=(0.0, 0.0, -beta + 0.0),
         frame=Frame.TOOL,
         clamped=clamped,
     )

@@ -174,9 +174,11 @@ def test_front_column_contact_moves_the_tool_along_minus_y() -> None:
     assert move.translation_m == pytest.approx((0.0, -0.009, 0.0))
 
 
-def test_beta_is_a_rotation_about_tool_z() -> None:
+def test_beta_is_a_rotation_about_tool_z_that_undoes_the_diagonal() -> None:
+    # l > 0: the right pad touches further toward column 10 (tool +y); the pads line up with
+    # the object's face by turning tool +x toward tool -y, a negative turn about tool +z.
     move = tool_move(Correction(0.0, 0.0, 0.2))
-    assert move.rotation_rpy_rad == (0.0, 0.0, 0.2)
+    assert move.rotation_rpy_rad == (0.0, 0.0, -0.2)
     assert move.translation_m == (0.0, 0.0, 0.0)
     assert all(math.copysign(1.0, v) == 1.0 for v in move.translation_m), "no -0.0"
 
@@ -188,7 +190,7 @@ def test_the_move_is_limited() -> None:
     _, y, z = move.translation_m
     assert math.hypot(y, z) == pytest.approx(0.015)
     assert (y, z) == pytest.approx((0.009, -0.012))  # direction kept: (30, -40) / 50 x 15 mm
-    assert move.rotation_rpy_rad[2] == pytest.approx(math.radians(-35.0))
+    assert move.rotation_rpy_rad[2] == pytest.approx(math.radians(35.0))
 
 
 # ---- properties ------------------------------------------------------------------------------
