@@ -132,6 +132,7 @@ class PadPlant:
         self._ends = ends
         self._span_mm = RAY_START_MM + RAY_REACH_MM
         self._step = -1
+        self._poses: list[tuple[float, ...] | None] = [None, None]
         self._gaps = np.full((2, ROWS, COLS), np.inf)
         self._pressure = np.zeros((2, ROWS, COLS))
         self.grip = PadGrip(self, shear_strength_kpa)
@@ -177,34 +178,78 @@ class PadPlant:
         if 0 <= world.steps - self._step <= max_age_steps:
             return
         self._step = world.steps
-        half = ROWS * COLS
-        load = np.zeros((2, ROWS, COLS))
         g = self.gripper
         scale = 1.0
         if g.squeezing and g.grip_limit_n is not None and g.grip_limit_n < g.command_force_n:
             scale = g.command_force_n / g.grip_limit_n  # the motor's force, not the solver's
         for pad in (0, 1):
-            force = self.normal_force_n(pad) * scale
+            contacts = [
+                c for c in world.p.getContactPoints(bodyA=g.body, linkIndexA=pad) if c[2] != g.body
+            ]
+            force = sum(c[9] for c in contacts) * scale
             if force <= 0:
                 self._gaps[pad] = np.inf
                 self._pressure[pad] = 0.0
+                self._poses[pad] = None
                 continue
-            results = world.p.rayTestBatch(
-                self._starts[pad * half : (pad + 1) * half],
-                self._ends[pad * half : (pad + 1) * half],
-                parentObjectUniqueId=self.gripper.body,
-                parentLinkIndex=pad,
-                collisionFilterMask=GROUP_OBJECT | GROUP_STATIC,
-                numThreads=0,
-            )
-            fractions = np.array([r[2] if r[0] >= 0 else np.inf for r in results])
-            self._gaps[pad] = (fractions * self._span_mm - RAY_START_MM).reshape(ROWS, COLS)
-            load[pad] = np.clip(self.compliance_mm - self._gaps[pad], 0.0, self.compliance_mm)
-            total = float(load[pad].sum())
+            pose = self._relative_pose(pad, {c[2] for c in contacts})
+            if pose is None or not _same_pose(pose, self._poses[pad]):
+                seen = self._cast(pad)
+                # Reusable only while the rays saw nothing but the body whose pose is kept.
+                self._poses[pad] = pose if pose is not None and seen <= {int(pose[0])} else None
+            load = np.clip(self.compliance_mm - self._gaps[pad], 0.0, self.compliance_mm)
+            total = float(load.sum())
             # N over mm^2 is MPa: x 1000 for kPa.
             self._pressure[pad] = (
-                0.0 if total <= 0 else force * load[pad] / total / TAXEL_AREA_MM2 * 1000.0
+                0.0 if total <= 0 else force * load / total / TAXEL_AREA_MM2 * 1000.0
             )
+
+    def _relative_pose(self, pad: int, bodies: set[int]) -> tuple[float, ...] | None:
+        """Where the one body the pad touches sits in the pad's frame (None: several bodies,
+        or the table, whose pose says nothing about where along it the pad is)."""
+        if len(bodies) != 1:
+            return None
+        (body,) = bodies
+        p = self.gripper.world.p
+        if p.getDynamicsInfo(body, -1)[0] == 0.0:
+            return None
+        link = p.getLinkState(self.gripper.body, pad)
+        inv_pos, inv_orn = p.invertTransform(link[4], link[5])
+        pos, orn = p.getBasePositionAndOrientation(body)
+        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, pos, orn)
+        return (float(body), *rel_pos, *rel_orn)
+
+    def _cast(self, pad: int) -> set[int]:
+        """One ray per taxel of ``pad``: the gap from each taxel's face to what it looks at;
+        returns the bodies the rays met."""
+        half = ROWS * COLS
+        results = self.gripper.world.p.rayTestBatch(
+            self._starts[pad * half : (pad + 1) * half],
+            self._ends[pad * half : (pad + 1) * half],
+            parentObjectUniqueId=self.gripper.body,
+            parentLinkIndex=pad,
+            collisionFilterMask=GROUP_OBJECT | GROUP_STATIC,
+            numThreads=0,
+        )
+        fractions = np.array([r[2] if r[0] >= 0 else np.inf for r in results])
+        self._gaps[pad] = (fractions * self._span_mm - RAY_START_MM).reshape(ROWS, COLS)
+        return {int(r[0]) for r in results if r[0] >= 0}
+
+
+POSE_TOLERANCE_M = 2e-5
+POSE_TOLERANCE_QUAT = 2e-5
+"""A touched body that moved less than this against the pad since its last cast (20 um, about
+0.002 degrees) reuses that cast: a held object's gaps do not change, and casting them again
+is most of what a held grasp costs."""
+
+
+def _same_pose(a: tuple[float, ...], b: tuple[float, ...] | None) -> bool:
+    if b is None or a[0] != b[0]:
+        return False
+    return (
+        max(abs(x - y) for x, y in zip(a[1:4], b[1:4], strict=True)) <= POSE_TOLERANCE_M
+        and max(abs(x - y) for x, y in zip(a[4:], b[4:], strict=True)) <= POSE_TOLERANCE_QUAT
+    )
 
 
 class PadGrip:
