@@ -48,6 +48,7 @@ from graspio.protocols.framed_messages import PROXIMITY_DEFAULT_RATE_HZ, TACTILE
 from graspio.protocols.robotiq import UPDATE_RATE_HZ
 from graspio.tools.console import progress
 from graspio.tools.lockstep import lockstep_rig
+from graspio.tools.regrasp_trials import bring_up
 
 DEVICE_RATES_HZ: dict[str, float] = {
     "robotiq": UPDATE_RATE_HZ,
@@ -289,13 +290,7 @@ def lockstep_grasp(grasp_s: float, lift_mm: float = LIFT_MM) -> dict[str, float]
         frames = 0
         try:
             wall0, sim0 = time.perf_counter(), clock.now()
-            gripper.open()
-            gripper.activate()
-            pads.open()
-            pads.configure()
-            pads.activate()
-            arm.open()
-            arm.activate()
+            bring_up(gripper, pads, arm)
             gripper.move_mm(0.0, JAW_SPEED_MM_S, GRIP_FORCE_N, wait=False)
             closed = round(gripper.model.mm_to_count(0.0))
             while _moving(gripper, closed) and clock.now() - sim0 < grasp_s:

@@ -39,6 +39,7 @@ from graspio.tools.regrasp_trials import (
     SUCCESS_LIFT_MM,
     TACTILE_RATE_HZ,
     between_pads,
+    bring_up,
     trial_pose,
 )
 from graspio.tools.sim_arm import SimArm
@@ -141,13 +142,7 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
         arm = SimArm(wrist, REAL_CLOCK, run_on_world=stepper.call)
         started = time.monotonic()
         try:
-            gripper.open()
-            gripper.activate()
-            pads.open()
-            pads.configure()
-            pads.activate()
-            arm.open()
-            arm.activate()
+            bring_up(gripper, pads, arm)
             _say(
                 "Gripper activated, pads streaming at 50 Hz; the arm brings the open jaws "
                 "around the object..."

@@ -8,10 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
-import threading
 import time
-from types import FrameType
 from typing import Any
 
 from graspio.emulators.firmware.barrett_bus import barrett_bus
@@ -21,6 +18,7 @@ from graspio.emulators.hosts.slcan_device import SlcanDevice
 from graspio.emulators.plants import AnalyticGripperPlant, GripperPlant, NoObjectPlant
 from graspio.protocols.robotiq import DEFAULT_BAUD, DEFAULT_SLAVE_ID, MODELS
 from graspio.tools import emulate_sensors
+from graspio.tools.console import stop_on_signals
 
 log = logging.getLogger("graspio.emulate")
 
@@ -129,21 +127,10 @@ def run_barrett(args: argparse.Namespace) -> int:
 
 def serve(device: Any, link: str | None) -> int:
     """Serve ``device`` on a pty until SIGINT/SIGTERM; print the port path first."""
-    stop = threading.Event()
-
-    def on_signal(signum: int, _frame: FrameType | None) -> None:
-        log.info("signal %d: shutting down", signum)
-        stop.set()
-
-    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        with PtyHost(device, link=link) as host:
-            host.start()
-            print(host.path if link is None else link, flush=True)
-            log.info("serving on %s%s", host.path, f" (link {link})" if link else "")
-            while not stop.wait(0.5):
-                pass
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_on_signals() as stop, PtyHost(device, link=link) as host:
+        host.start()
+        print(host.path if link is None else link, flush=True)
+        log.info("serving on %s%s", host.path, f" (link {link})" if link else "")
+        while not stop.wait(0.5):
+            pass
     return 0

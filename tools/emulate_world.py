@@ -22,14 +22,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
-import signal
 import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from types import FrameType
 
 from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
+from graspio.tools.console import stop_on_signals
 
 log = logging.getLogger("graspio.emulate")
 
@@ -185,14 +184,7 @@ def _serve(
 ) -> None:
     """Start ``group``, print the paths in order, serve until SIGINT/SIGTERM (or ``failed``:
     the world failed, or every device did)."""
-    stop = threading.Event()
-
-    def on_signal(signum: int, _frame: FrameType | None) -> None:
-        log.info("signal %d: shutting down", signum)
-        stop.set()
-
-    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with stop_on_signals() as stop:
         group.start()
         for name, host, link in zip(names, group.hosts, links, strict=True):
             print(host.path if link is None else link, flush=True)
@@ -208,6 +200,3 @@ def _serve(
             if all(host.closed for host in group.hosts):
                 log.error("every device has stopped; shutting down")
                 failed.set()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)

@@ -198,6 +198,17 @@ def trial_pose(
     return pose_at(shift_y, shift_z), shift_y, shift_z, beta
 
 
+def bring_up(gripper: Gripper, pads: TactilePadSensor, arm: Arm) -> None:
+    """Activate the gripper (its activation sweep), start the pads' stream, ready the arm."""
+    gripper.open()
+    gripper.activate()
+    pads.open()
+    pads.configure()
+    pads.activate()
+    arm.open()
+    arm.activate()
+
+
 GraspFn = Callable[[Gripper, TactilePadSensor, Arm, Clock, bool], Any]
 """Runs one grasp (reactive or not) ending with the lift; returns the controller's report."""
 
@@ -242,13 +253,7 @@ def _run(
     pads = TactilePads(rig.url("tactile-pads"), clock=rig.clock, rate_hz=TACTILE_RATE_HZ)
     arm = rig.arm()
     try:
-        gripper.open()
-        gripper.activate()
-        pads.open()
-        pads.configure()
-        pads.activate()
-        arm.open()
-        arm.activate()
+        bring_up(gripper, pads, arm)
         arm.move_to(pose)
         report = grasp(gripper, pads, arm, rig.clock, spec.reactive)
         rig.clock.sleep(HOLD_S)
