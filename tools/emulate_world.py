@@ -121,7 +121,9 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except SceneError as err:
         parser.error(str(err))
     seed = scene.seed if args.seed is None else args.seed
-    with contextlib.ExitStack() as stack:
+    # Signals are taken from here on: one that comes while the world is built ends the serving
+    # as soon as it starts, cleanly, instead of killing the process half set up.
+    with stop_on_signals() as stop, contextlib.ExitStack() as stack:
         try:
             built = stack.enter_context(build_world(scene, start_s=time.monotonic()))
         except SceneError as err:
@@ -169,7 +171,15 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
         group = stack.enter_context(PtyGroup(hosts, name="graspio-world", tick=tick))
         stepper.wake = group.wake
-        _serve(group, names=names, links=links, scene=scene.name, timing=args.timing, failed=failed)
+        _serve(
+            group,
+            names=names,
+            links=links,
+            scene=scene.name,
+            timing=args.timing,
+            failed=failed,
+            stop=stop,
+        )
     return 1 if failed.is_set() else 0
 
 
@@ -181,22 +191,22 @@ def _serve(
     scene: str,
     timing: str,
     failed: threading.Event,
+    stop: threading.Event,
 ) -> None:
-    """Start ``group``, print the paths in order, serve until SIGINT/SIGTERM (or ``failed``:
-    the world failed, or every device did)."""
-    with stop_on_signals() as stop:
-        group.start()
-        for name, host, link in zip(names, group.hosts, links, strict=True):
-            print(host.path if link is None else link, flush=True)
-            log.info(
-                "%s on %s%s, fed by world %s, %s timing",
-                name,
-                host.path,
-                f" (link {link})" if link is not None else "",
-                scene,
-                timing,
-            )
-        while not stop.wait(0.5) and not failed.is_set():
-            if all(host.closed for host in group.hosts):
-                log.error("every device has stopped; shutting down")
-                failed.set()
+    """Start ``group``, print the paths in order, serve until ``stop`` (SIGINT/SIGTERM) or
+    ``failed`` (the world failed, or every device did)."""
+    group.start()
+    for name, host, link in zip(names, group.hosts, links, strict=True):
+        print(host.path if link is None else link, flush=True)
+        log.info(
+            "%s on %s%s, fed by world %s, %s timing",
+            name,
+            host.path,
+            f" (link {link})" if link is not None else "",
+            scene,
+            timing,
+        )
+    while not stop.wait(0.5) and not failed.is_set():
+        if all(host.closed for host in group.hosts):
+            log.error("every device has stopped; shutting down")
+            failed.set()
