@@ -14,9 +14,9 @@ the object is, and the finger's contact normal force (pybullet's contact points)
 over the loaded taxels: rigid contact alone has no pressure area (sim-pybullet.md §2.3).
 
 The soft pads' grip (`PadGrip`, a world step hook): a compliant pad transmits at most
-``min(mu N, tau A)`` along its face, A the area in contact. Far from a point load the adhesive
-term tau A is the limit for elastomer skins, which is why a grasp on a sliver of the pad slips
-where a well-covered one holds: the premise of 003_13855e38aa0055aa.txt §III. The bound is
+``min(mu N, tau A)`` along its face, A the area in contact: our model of a soft skin, in which
+a grasp on a sliver of the pad slips where a well-covered one holds (the premise of
+003_13855e38aa0055aa.txt §III). The bound is
 applied as the force the fingers physically press with (see `PadGrip`).
 """
 
@@ -44,8 +44,8 @@ LAG_MM = 0.5
 """Commanded opening ahead of the physical jaws by more than this, with a finger touching:
 the jaws are stopped on an object."""
 PAD_SHEAR_STRENGTH_KPA = 40.0
-"""tau: the adhesive shear strength of the pads' elastomer skin (ours: soft silicone and
-polyurethane skins are quoted in the 10-50 kPa range at low pressure)."""
+"""tau: the shear the pads' elastomer skin holds per unit of contact area. Ours, not measured
+on paper 003's sensors: the constant a user with real pads should calibrate (EXPERIMENTS.md)."""
 PAD_MU = 1.0
 GRIP_HZ = 30
 MIN_PRESS_N = 2.0
