@@ -43,8 +43,7 @@ def _robotiq(
 def _tactile_pads(
     plant: Any, options: Mapping[str, Any], timing: str, start_s: float, seed: int
 ) -> ByteDevice:
-    # compliance_mm / shear_strength_kpa belong to the world's pad model (the plant).
-    _only("tactile-pads", options, {"pads", "compliance_mm", "shear_strength_kpa"})
+    _only("tactile-pads", options, {"pads"})  # the pads' physics is the hand's ([hand.options])
     return tactile_pads(
         pads=int(options.get("pads", 2)),
         plant=plant,

@@ -81,7 +81,7 @@ def build_world(
 ) -> BuiltWorld:
     """Build ``scene``. ``objects`` keeps only the named objects (all by default); ``replace``
     swaps in moved or changed copies by name (an experiment's trial pose)."""
-    world = World(config or WorldConfig(seed=scene.seed), start_s=start_s)
+    world = World(config, start_s=start_s)
     try:
         built = BuiltWorld(scene, world, None)
         spawn_floor(world)

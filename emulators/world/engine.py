@@ -18,7 +18,7 @@ import functools
 import inspect
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Self
 
@@ -54,8 +54,6 @@ class WorldConfig:
     physics_hz: int = PHYSICS_HZ
     solver_iterations: int = 50
     gravity_m_s2: float = 9.81
-    seed: int = 0
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class Physics:

@@ -42,6 +42,8 @@ BODY_SIZE_MM = (90.0, 65.0, 90.0)
 PAD_FRICTION = 1.0
 """Silicone-like pad (sim-pybullet.md §1.3: mu 1.0 on the Hand-E's pads)."""
 LEFT, RIGHT = 0, 1
+PAD_OPTIONS = {"pad_compliance_mm": "compliance_mm", "pad_shear_strength_kpa": "shear_strength_kpa"}
+"""[hand.options] keys of the pads' model (`PadPlant`) and the arguments they set."""
 SQUEEZE_CREEP_MM_S = 20.0
 """How fast stalled jaws close on if the object slips from between them (the slowest rSP)."""
 BRAKE_FACTOR = 5.0
@@ -211,15 +213,35 @@ class Robotiq2F85:
         # The jaws' command, set by the gripper plant (the firmware's present motion).
         self.command_opening_mm = STROKE_MM
         self.command_force_n = 20.0
-        self.command_speed_mm_s = 150.0
         self.squeezing = False
         self.grip_limit_n: float | None = None
         """Set by the pads' grip model: the most the fingers press with (N)."""
         self._force_mode = False
         world.add_step_hook(self._drive)
-        self._plants: dict[str, Any] = {}
+        unknown = sorted(set(spec.options) - set(PAD_OPTIONS))
+        if unknown:
+            raise SceneError(
+                f"2F-85 hand options: unknown {', '.join(unknown)}; known: {', '.join(PAD_OPTIONS)}"
+            )
+        # The pads are part of the fingers whether or not their controller is emulated: their
+        # grip bound acts on every grasp (PadGrip), their maps are read by `tactile-pads`.
+        try:
+            self.pads = PadPlant(
+                self, **{PAD_OPTIONS[k]: float(v) for k, v in spec.options.items()}
+            )
+        except (TypeError, ValueError) as err:
+            raise SceneError(f"2F-85 hand options: {err}") from err
+        self.jaws = JawPlant(self)
 
     # -- jaws ---------------------------------------------------------------------------------
+
+    def contacts(self, link: int) -> list[Any]:
+        """pybullet's contact points between finger ``link`` and anything but the gripper."""
+        return [
+            c
+            for c in self.world.p.getContactPoints(bodyA=self.body, linkIndexA=link)
+            if c[2] != self.body
+        ]
 
     def joint_positions(self) -> tuple[float, float]:
         states = self.world.p.getJointStates(self.body, [LEFT, RIGHT])
@@ -230,11 +252,10 @@ class Robotiq2F85:
         q_left, q_right = self.joint_positions()
         return GEOMETRY.opening_for_joint(q_left, q_right)
 
-    def command(self, opening_mm: float, force_n: float, speed_mm_s: float) -> None:
+    def command(self, opening_mm: float, force_n: float) -> None:
         """Follow ``opening_mm`` under the force limit (the firmware's motion, tick by tick)."""
         self.command_opening_mm = min(max(opening_mm, 0.0), STROKE_MM)
         self.command_force_n = max(force_n, 0.0)
-        self.command_speed_mm_s = max(speed_mm_s, 1.0)
         self.squeezing = False
 
     def squeeze(self, force_n: float) -> None:
@@ -296,16 +317,11 @@ class Robotiq2F85:
         return ("robotiq", "tactile-pads")
 
     def plant(self, device: str, options: Mapping[str, Any]) -> Any:
-        if device in self._plants:
-            return self._plants[device]
         if device == "robotiq":
-            plant: Any = JawPlant(self)
-        elif device == "tactile-pads":
-            plant = PadPlant(self, **{k: v for k, v in options.items() if k in PadPlant.OPTIONS})
-        else:
-            raise SceneError(f"the 2F-85 feeds {', '.join(self.devices())}, not {device!r}")
-        self._plants[device] = plant
-        return plant
+            return self.jaws
+        if device == "tactile-pads":
+            return self.pads
+        raise SceneError(f"the 2F-85 feeds {', '.join(self.devices())}, not {device!r}")
 
 
 def build_2f85(world: World, spec: HandSpec) -> Robotiq2F85:

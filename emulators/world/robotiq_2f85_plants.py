@@ -92,23 +92,16 @@ class JawPlant:
         if to_mm < from_mm and physical > to_mm + LAG_MM and self._touching():
             g.squeeze(force_n)
             return physical
-        g.command(to_mm, force_n, 150.0)
+        g.command(to_mm, force_n)
         return None
 
     def _touching(self) -> bool:
         g = self.gripper
-        p = g.world.p
-        for finger in (0, 1):
-            for c in p.getContactPoints(bodyA=g.body, linkIndexA=finger):
-                if c[2] != g.body and c[9] > 0.0:
-                    return True
-        return False
+        return any(c[9] > 0.0 for finger in (0, 1) for c in g.contacts(finger))
 
 
 class PadPlant:
     """Both pads' pressure maps (kPa), computed once per physics step whoever asks."""
-
-    OPTIONS = frozenset({"compliance_mm", "shear_strength_kpa"})
 
     def __init__(
         self,
@@ -138,13 +131,6 @@ class PadPlant:
         self.grip = PadGrip(self, shear_strength_kpa)
         gripper.world.add_step_hook(self.grip.on_step)
 
-    def gaps_mm(self) -> FloatArray:
-        """(2, 11, 11): distance from each taxel's face to the nearest object (inf: none, or
-        the pad touches nothing)."""
-        self._refresh()
-        gaps: FloatArray = self._gaps
-        return gaps
-
     def contact_area_mm2(self, pad: int, max_age_steps: int = 0) -> float:
         """The pad's gripping area in contact: each taxel counts by how far into the compliant
         layer the object reaches (a taxel the object only grazes counts a little), the pad's
@@ -162,14 +148,7 @@ class PadPlant:
         return pressure
 
     def normal_force_n(self, link: int) -> float:
-        g = self.gripper
-        return float(
-            sum(
-                c[9]
-                for c in g.world.p.getContactPoints(bodyA=g.body, linkIndexA=link)
-                if c[2] != g.body
-            )
-        )
+        return float(sum(c[9] for c in self.gripper.contacts(link)))
 
     def _refresh(self, max_age_steps: int = 0) -> None:
         """Measure both pads, unless that was done at most ``max_age_steps`` steps ago. A pad
@@ -183,9 +162,7 @@ class PadPlant:
         if g.squeezing and g.grip_limit_n is not None and g.grip_limit_n < g.command_force_n:
             scale = g.command_force_n / g.grip_limit_n  # the motor's force, not the solver's
         for pad in (0, 1):
-            contacts = [
-                c for c in world.p.getContactPoints(bodyA=g.body, linkIndexA=pad) if c[2] != g.body
-            ]
+            contacts = g.contacts(pad)
             force = sum(c[9] for c in contacts) * scale
             if force <= 0:
                 self._gaps[pad] = np.inf
@@ -267,7 +244,6 @@ class PadGrip:
         self.tau_n_mm2 = shear_strength_kpa / 1000.0
         self._every = max(1, round(pads.gripper.world.config.physics_hz / GRIP_HZ))
         self._mu_cache: dict[int, float] = {}
-        self.last_press_n: float | None = None
 
     def _object_friction(self, body: int) -> float:
         cached = self._mu_cache.get(body)
@@ -280,12 +256,9 @@ class PadGrip:
     def bound_n(self) -> float | None:
         """The pressing force (N) the pads' grip bound allows now, or None (no object)."""
         g = self.pads.gripper
-        p = g.world.p
         bounds = []
         for link in (0, 1):
-            contacts = [
-                c for c in p.getContactPoints(bodyA=g.body, linkIndexA=link) if c[2] != g.body
-            ]
+            contacts = g.contacts(link)
             if not contacts:
                 continue
             body = max(contacts, key=lambda c: c[9])[2]
@@ -298,10 +271,7 @@ class PadGrip:
         g = self.pads.gripper
         if not g.squeezing:
             g.grip_limit_n = None
-            self.last_press_n = None
             return
         if g.world.steps % self._every and g.grip_limit_n is not None:
             return
-        bound = self.bound_n()
-        g.grip_limit_n = bound
-        self.last_press_n = g.command_force_n if bound is None else min(bound, g.command_force_n)
+        g.grip_limit_n = self.bound_n()

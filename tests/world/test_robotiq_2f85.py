@@ -144,7 +144,7 @@ def test_the_model_has_two_prismatic_fingers_85_mm_open_within_their_limits() ->
         assert q_left == pytest.approx(0.0425, abs=0.0005)
         assert q_right == pytest.approx(0.0425, abs=0.0005)
         assert hand.opening_mm() == pytest.approx(0.0, abs=1.0)
-        hand.command(STROKE_MM, 235.0, 150.0)
+        hand.command(STROKE_MM, 235.0)
         built.world.settle(1.0)
         q_left, q_right = hand.joint_positions()
         assert min(q_left, q_right) > -0.0005

@@ -6,8 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from graspio.drivers.robotiq import RobotiqGripper
 from graspio.emulators.world.build import build_world
 from graspio.emulators.world.scene import SCENE_NAMES, SceneError, load_scene, parse_scene
+from graspio.tools.lockstep import lockstep_rig
 
 BOX = {
     "name": "box",
@@ -91,7 +93,7 @@ def _trace(seed_scene: dict[str, object]) -> list[tuple[float, ...]]:
         assert hand is not None
         trace = []
         built.world.advance_to(built.world.t_s + 0.2)
-        hand.command(0.0, 60.0, 50.0)  # type: ignore[attr-defined]
+        hand.command(0.0, 60.0)  # type: ignore[attr-defined]
         for _ in range(120):
             built.world.step()
             trace.append((*built.world.position_m("box"), hand.opening_mm()))  # type: ignore[attr-defined]
@@ -106,3 +108,40 @@ def test_same_scene_same_commands_same_trace() -> None:
         "hand": {"model": "2f-85", "position_mm": [0, 0, 40], "rpy_deg": [180, 0, 0]},
     }
     assert _trace(data) == _trace(data)
+
+
+def test_2f85_hand_options_set_the_pads_and_unknown_ones_are_refused() -> None:
+    hand = {"model": "2f-85", "position_mm": [0, 0, 40], "rpy_deg": [180, 0, 0]}
+    good = parse_scene({"name": "o", "hand": {**hand, "options": {"pad_shear_strength_kpa": 10}}})
+    with build_world(good) as built:
+        assert built.plant("tactile-pads").grip.tau_n_mm2 == pytest.approx(0.010)
+    for options, says in (
+        ({"pad_colour": 1}, "unknown pad_colour"),
+        ({"pad_compliance_mm": -1}, "compliance must be positive"),
+    ):
+        bad = parse_scene({"name": "o", "hand": {**hand, "options": options}})
+        with pytest.raises(SceneError, match=says):
+            build_world(bad)
+
+
+def test_the_pads_grip_bound_acts_without_their_controller() -> None:
+    # Only the gripper is emulated: the pads are still part of the fingers (robotiq_2f85.py).
+    scene = parse_scene(
+        {
+            "name": "g",
+            "table": {},
+            "object": [BOX],
+            "hand": {"model": "2f-85", "position_mm": [0, 0, 40], "rpy_deg": [180, 0, 0]},
+        }
+    )
+    with lockstep_rig(scene, devices=("robotiq",)) as rig:
+        gripper = RobotiqGripper(rig.url("robotiq"), clock=rig.clock)
+        gripper.open()
+        gripper.activate()
+        gripper.close_jaws(50.0, 235.0)
+        rig.clock.sleep(0.2)
+        hand = rig.built.hand
+        assert hand is not None and hand.squeezing  # type: ignore[attr-defined]
+        assert hand.grip_limit_n is not None  # type: ignore[attr-defined]
+        assert hand.grip_limit_n < 235.0  # type: ignore[attr-defined]
+        gripper.close()
