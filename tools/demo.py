@@ -23,7 +23,6 @@ import numpy as np
 from graspio.control.regrasp.grasp import ReactiveGrasp
 from graspio.control.regrasp.report import GraspReport
 from graspio.drivers.clock import REAL_CLOCK
-from graspio.drivers.interfaces import Pose
 from graspio.drivers.robotiq import RobotiqGripper
 from graspio.drivers.tactile_pads import TactilePads
 from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
@@ -33,13 +32,12 @@ from graspio.emulators.world.scene import load_scene
 from graspio.tools.regrasp_experiment import TrialRecord, grasp_config, record_maps
 from graspio.tools.regrasp_report import tactile_figure
 from graspio.tools.regrasp_trials import (
-    APPROACH_MM,
     CONFIG_BY_NAME,
     HOLD_S,
-    SUCCESS_LIFT_MM,
     TACTILE_RATE_HZ,
-    between_pads,
     bring_up,
+    judge,
+    place_above,
     trial_pose,
 )
 from graspio.tools.sim_arm import SimArm
@@ -120,13 +118,7 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
         pose, shift_y, shift_z, beta = trial_pose(
             obj, CONFIG_BY_NAME[config], random.Random(args.seed)
         )
-        wrist = hand.wrist
-        x, y, z = pose.position_m
-        approach = Pose((x, y, z + APPROACH_MM / 1000), pose.rpy_rad)
-        stepper.call(
-            lambda: wrist.teleport(approach.position_m, wrist.quaternion(approach.rpy_rad))
-        )
-        start_z = stepper.call(lambda: built.world.position_m(name)[2])
+        start_z = stepper.call(lambda: place_above(built, name, pose))
         _say(
             f"A Robotiq 2F-85 with two 11 x 11 tactile pads (paper 003) is emulated on "
             f"{hosts['robotiq'].path} (gripper) and {hosts['tactile-pads'].path} (pads), fed by "
@@ -139,7 +131,7 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
         )
         gripper = RobotiqGripper(hosts["robotiq"].path)
         pads = TactilePads(hosts["tactile-pads"].path, rate_hz=TACTILE_RATE_HZ)
-        arm = SimArm(wrist, REAL_CLOCK, run_on_world=stepper.call)
+        arm = SimArm(hand.wrist, REAL_CLOCK, run_on_world=stepper.call)
         started = time.monotonic()
         try:
             bring_up(gripper, pads, arm)
@@ -150,13 +142,11 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
             arm.move_to(pose)
             report = ReactiveGrasp(gripper, pads, arm, REAL_CLOCK, grasp_config()).run()
             REAL_CLOCK.sleep(HOLD_S)
-            lift_mm = (stepper.call(lambda: built.world.position_m(name)[2]) - start_z) * 1000
-            held = stepper.call(lambda: between_pads(built, name))
+            success, lift_mm, held = stepper.call(lambda: judge(built, name, start_z))
         finally:
             pads.close()
             gripper.close()
             arm.close()
-    success = lift_mm >= SUCCESS_LIFT_MM and held
     _tell(report, lift_mm, held, success)
     _write_report(
         args.report,

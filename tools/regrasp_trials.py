@@ -240,14 +240,7 @@ def _run(
     shifts: tuple[float, float, float],
     grasp: GraspFn,
 ) -> TrialResult:
-    world = rig.built.world
-    hand = rig.built.hand
-    assert hand is not None
-    wrist = hand.wrist
-    x, y, z = pose.position_m
-    approach = Pose((x, y, z + APPROACH_MM / 1000), pose.rpy_rad)
-    wrist.teleport(approach.position_m, wrist.quaternion(approach.rpy_rad))
-    start_z = world.position_m(obj.name)[2]
+    start_z = place_above(rig.built, obj.name, pose)
     started = rig.clock.now()
     gripper = RobotiqGripper(rig.url("robotiq"), clock=rig.clock)
     pads = TactilePads(rig.url("tactile-pads"), clock=rig.clock, rate_hz=TACTILE_RATE_HZ)
@@ -257,15 +250,14 @@ def _run(
         arm.move_to(pose)
         report = grasp(gripper, pads, arm, rig.clock, spec.reactive)
         rig.clock.sleep(HOLD_S)
-        lift_mm = (world.position_m(obj.name)[2] - start_z) * 1000
-        between = between_pads(rig.built, obj.name)
+        success, lift_mm, between = judge(rig.built, obj.name, start_z)
     finally:
         pads.close()
         gripper.close()
         arm.close()
     return TrialResult(
         spec,
-        lift_mm >= SUCCESS_LIFT_MM and between,
+        success,
         lift_mm,
         between,
         shifts[0],
@@ -274,6 +266,25 @@ def _run(
         report,
         rig.clock.now() - started,
     )
+
+
+def place_above(built: BuiltWorld, name: str, pose: Pose) -> float:
+    """Put the open gripper `APPROACH_MM` above ``pose`` (scene setup); returns the height (m)
+    the object starts at."""
+    hand = built.hand
+    assert hand is not None
+    wrist = hand.wrist
+    x, y, z = pose.position_m
+    wrist.teleport((x, y, z + APPROACH_MM / 1000), wrist.quaternion(pose.rpy_rad))
+    return built.world.position_m(name)[2]
+
+
+def judge(built: BuiltWorld, name: str, start_z_m: float) -> tuple[bool, float, bool]:
+    """World truth after the hold: (success, lift in mm, still between the pads). Success is
+    a lift of at least `SUCCESS_LIFT_MM` with the object touching both pads."""
+    lift_mm = (built.world.position_m(name)[2] - start_z_m) * 1000
+    between = between_pads(built, name)
+    return lift_mm >= SUCCESS_LIFT_MM and between, lift_mm, between
 
 
 def between_pads(built: BuiltWorld, name: str) -> bool:
