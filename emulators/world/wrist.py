@@ -223,14 +223,15 @@ class SimWrist:
         length = float(np.linalg.norm(p1 - p0))
         q0 = self._target_q
         angle = _angle_between(q0, orientation)
-        t_lin, t_acc, v_peak = _trapezoid(length, speed_m_s, accel_m_s2)
+        duration, t_acc, v_peak = _trapezoid(length, speed_m_s, accel_m_s2)
         t_rot = angle / angular_speed_rad_s
-        duration = max(t_lin, t_rot)
-        if t_rot > t_lin and length > 0:  # rotation-bound: stretch the linear profile
-            t_lin2, t_acc, v_peak = _trapezoid(
-                length, length / max(t_rot - t_acc, 1e-9), accel_m_s2
-            )
-            duration = max(t_lin2, t_rot)
+        if t_rot > duration:
+            # Rotation-bound: the slower trapezoid that takes exactly t_rot (the smaller root
+            # of L / v + v / a = T; a T^2 >= 4 L holds since the fast profile took less).
+            a, big_t = accel_m_s2, t_rot
+            v_peak = (a * big_t - math.sqrt(max(a * a * big_t * big_t - 4 * a * length, 0.0))) / 2
+            t_acc = v_peak / a
+            duration = big_t
         self._motion = _Segment(
             self.world.t_s, p0, p1, q0, orientation, duration, t_acc, v_peak, length
         )

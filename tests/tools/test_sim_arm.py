@@ -3,6 +3,7 @@ frame asked, and a command outside the arm's limits is refused before anything m
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 
@@ -99,3 +100,28 @@ def test_out_of_range_commands_are_refused_before_moving(rig: LockstepRig, move,
     after = arm.update()
     assert after.pose == before.pose
     assert not after.moving
+
+
+def test_a_rotation_bound_move_never_steps_back_along_its_path(rig: LockstepRig) -> None:
+    # 5 mm and a half turn at 0.5 rad/s: the rotation sets the time, the line is slowed to it.
+    hand = rig.built.hand
+    assert hand is not None
+    wrist = hand.wrist
+    start = wrist.target[0]
+    goal = (start[0] + 0.005, start[1], start[2])
+    duration = wrist.move_to(
+        goal,
+        wrist.quaternion((math.pi, 0.0, 1.5)),
+        speed_m_s=0.1,
+        angular_speed_rad_s=0.5,
+        accel_m_s2=1.0,
+    )
+    assert duration == pytest.approx(3.0)
+    covered = []
+    world = rig.built.world
+    while wrist.moving:
+        world.step()
+        covered.append(wrist.target[0][0] - start[0])
+    assert all(b >= a - 1e-12 for a, b in itertools.pairwise(covered))
+    assert covered[-1] == pytest.approx(0.005, abs=1e-9)
+    assert len(covered) == pytest.approx(duration * world.config.physics_hz, abs=2)
