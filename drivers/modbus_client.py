@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 
 import serial
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import DeviceRejectedError, DeviceTimeoutError, PortNotOpenError
 from graspio.drivers.interfaces import Clock
@@ -30,9 +31,12 @@ from graspio.protocols.modbus_pdu import (
     WriteSingleRegister,
     parse_response,
 )
-from graspio.protocols.modbus_rtu import Role, RtuDecoder, encode_request_frame
+from graspio.protocols.modbus_rtu import MAX_SLAVE_ID, Role, RtuDecoder, encode_request_frame
 
 EXCEPTION_RESPONSE_BYTES = 5
+MAX_BAUD = 12_000_000
+"""Above any UART's rate (FTDI's FT232H tops out at 12 Mbaud)."""
+MAX_RETRIES = 100
 
 
 def _function_of(request: Request) -> int:
@@ -68,12 +72,10 @@ class ModbusRtuClient:
         response_timeout_s: float = 0.2,
         retries: int = 1,
     ) -> None:
-        if response_timeout_s <= 0 or retries < 0:
-            raise ValueError("response_timeout_s must be positive and retries non-negative")
         self.port_name = port
-        self.baudrate = baudrate
-        self.response_timeout_s = response_timeout_s
-        self.retries = retries
+        self.baudrate = checks.integral_in_range("baudrate", baudrate, 1, MAX_BAUD)
+        self.response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
+        self.retries = checks.integral_in_range("retries", retries, 0, MAX_RETRIES)
         self._clock = clock
         self._port: serial.SerialBase | None = None
         self._decoders: dict[int, RtuDecoder] = {}
@@ -110,6 +112,8 @@ class ModbusRtuClient:
         Raises `DeviceRejectedError` for an exception response, `DeviceTimeoutError` when no
         response comes within the bound, transport errors when the port fails.
         """
+        # Slave 0 is broadcast, which nobody answers: a transaction waits for an answer.
+        checks.integral_in_range("slave id", slave_id, 1, MAX_SLAVE_ID)
         frame = encode_request_frame(slave_id, request)
         function = _function_of(request)
         expected = _response_bytes(request)
@@ -141,6 +145,10 @@ class ModbusRtuClient:
         if decoder is None:
             # Only the addressed slave's frames are wanted: other ids are noise on the line.
             decoder = self._decoders[slave_id] = RtuDecoder(Role.RESPONSES, slave_ids=(slave_id,))
+        # Only replies to this request's function, too: an exception frame for another function
+        # (or a chance match of one inside the awaited reply) must not pose as the answer.
+        if decoder.functions != {function}:
+            decoder.functions = (function,)
         with serial_errors(self.port_name):
             if port.timeout != self.response_timeout_s:
                 port.timeout = self.response_timeout_s

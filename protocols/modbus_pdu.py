@@ -33,6 +33,18 @@ class ExceptionCode(IntEnum):
     ILLEGAL_DATA_ADDRESS = 0x02
     ILLEGAL_DATA_VALUE = 0x03
     SERVER_DEVICE_FAILURE = 0x04
+    ACKNOWLEDGE = 0x05
+    SERVER_DEVICE_BUSY = 0x06
+    MEMORY_PARITY_ERROR = 0x08
+    GATEWAY_PATH_UNAVAILABLE = 0x0A
+    GATEWAY_TARGET_DEVICE_FAILED_TO_RESPOND = 0x0B
+
+
+EXCEPTION_CODES = range(0x01, 0x0C)
+"""Exception codes a reply may carry: those of §7 (01-06, 08, 0A, 0B) and the two gaps between
+them (07 was NEGATIVE ACKNOWLEDGE in Modicon's PI-MBUS-300). Code 00 and codes above 0B are
+defined nowhere; a frame carrying one is not an exception reply but a chance CRC match (the
+content-based RTU decoder relies on this to refuse such candidates)."""
 
 
 # Spec limits (Modbus Application Protocol §6.3, §6.12, §6.17).
@@ -115,9 +127,20 @@ Response = RegistersResponse | WriteSingleRegister | WriteMultipleResponse | Exc
 _READS = (FunctionCode.READ_HOLDING_REGISTERS, FunctionCode.READ_INPUT_REGISTERS)
 
 
+def _is_int(value: object) -> bool:
+    # A float (even 3.0), a bool or anything else is refused: the wire carries integers, and
+    # struct would raise its own error for a float after validation let it through.
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def _check_u16(name: str, value: int) -> None:
-    if not 0 <= value <= 0xFFFF:
-        raise CommandRangeError(f"{name} {value} is outside 0..65535")
+    if not _is_int(value) or not 0 <= value <= 0xFFFF:
+        raise CommandRangeError(f"{name} {value!r} is not an integer in 0..65535")
+
+
+def _check_count(name: str, value: int, limit: int) -> None:
+    if not _is_int(value) or not 1 <= value <= limit:
+        raise CommandRangeError(f"{name} {value!r} is not an integer in 1..{limit}")
 
 
 def _check_values(values: tuple[int, ...], limit: int) -> None:
@@ -138,11 +161,10 @@ def _pack_words(values: tuple[int, ...]) -> bytes:
 def encode_request(pdu: Request) -> bytes:
     """The PDU bytes (function code first) of a request."""
     if isinstance(pdu, ReadRegisters):
-        if pdu.function not in _READS:
+        if not _is_int(pdu.function) or pdu.function not in _READS:
             raise CommandRangeError(f"function {pdu.function} is not a register read")
         _check_u16("address", pdu.address)
-        if not 1 <= pdu.count <= MAX_READ_COUNT:
-            raise CommandRangeError(f"read count {pdu.count} is outside 1..{MAX_READ_COUNT}")
+        _check_count("read count", pdu.count, MAX_READ_COUNT)
         return struct.pack(">BHH", pdu.function, pdu.address, pdu.count)
     if isinstance(pdu, WriteSingleRegister):
         _check_u16("address", pdu.address)
@@ -161,8 +183,7 @@ def encode_request(pdu: Request) -> bytes:
         return head + _pack_words(pdu.values)
     _check_u16("read address", pdu.read_address)
     _check_u16("write address", pdu.write_address)
-    if not 1 <= pdu.read_count <= MAX_READ_COUNT:
-        raise CommandRangeError(f"read count {pdu.read_count} is outside 1..{MAX_READ_COUNT}")
+    _check_count("read count", pdu.read_count, MAX_READ_COUNT)
     _check_values(pdu.values, MAX_RW_WRITE_COUNT)
     head = struct.pack(
         ">BHHHHB",
@@ -179,7 +200,10 @@ def encode_request(pdu: Request) -> bytes:
 def encode_response(pdu: Response) -> bytes:
     """The PDU bytes (function code first) of a response."""
     if isinstance(pdu, RegistersResponse):
-        if pdu.function not in (*_READS, FunctionCode.READ_WRITE_MULTIPLE_REGISTERS):
+        if not _is_int(pdu.function) or pdu.function not in (
+            *_READS,
+            FunctionCode.READ_WRITE_MULTIPLE_REGISTERS,
+        ):
             raise CommandRangeError(f"function {pdu.function} does not answer with registers")
         if not 1 <= len(pdu.values) <= MAX_READ_COUNT:
             raise CommandRangeError(f"{len(pdu.values)} registers: a response carries 1..125")
@@ -192,7 +216,8 @@ def encode_response(pdu: Response) -> bytes:
         _check_u16("address", pdu.address)
         _check_u16("count", pdu.count)
         return struct.pack(">BHH", FunctionCode.WRITE_MULTIPLE_REGISTERS, pdu.address, pdu.count)
-    if not 0 < pdu.function < EXCEPTION_FLAG or not 0 <= pdu.code <= 0xFF:
+    valid = _is_int(pdu.function) and _is_int(pdu.code)
+    if not valid or not 0 < pdu.function < EXCEPTION_FLAG or pdu.code not in EXCEPTION_CODES:
         raise CommandRangeError(
             f"exception {pdu.code} for function {pdu.function} is not encodable"
         )
@@ -248,6 +273,8 @@ def parse_response(pdu: bytes) -> Response:
     function, data = pdu[0], bytes(pdu[1:])
     if function & EXCEPTION_FLAG:
         _expect_len(data, 1, "exception response")
+        if data[0] not in EXCEPTION_CODES:
+            raise FrameError(f"exception code {data[0]} is not a Modbus exception code (1..11)")
         return ExceptionResponse(function & ~EXCEPTION_FLAG, data[0])
     if function in (*_READS, FunctionCode.READ_WRITE_MULTIPLE_REGISTERS):
         if not data or data[0] != len(data) - 1 or data[0] % 2 or not data[0]:

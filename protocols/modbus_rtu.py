@@ -17,6 +17,7 @@ from enum import Enum
 from graspio.protocols.crc import crc16_modbus
 from graspio.protocols.errors import ChecksumError, CommandRangeError, FrameError
 from graspio.protocols.modbus_pdu import (
+    EXCEPTION_CODES,
     EXCEPTION_FLAG,
     Request,
     Response,
@@ -51,6 +52,8 @@ class RtuFrame:
 
 def encode_frame(slave_id: int, pdu: bytes) -> bytes:
     """The RTU frame around PDU bytes: slave id first, CRC (low byte first) last."""
+    if isinstance(slave_id, bool) or not isinstance(slave_id, int):
+        raise CommandRangeError(f"slave id {slave_id!r} is not an integer in 0..{MAX_SLAVE_ID}")
     if not 0 <= slave_id <= MAX_SLAVE_ID:
         raise CommandRangeError(f"slave id {slave_id} is outside 0..{MAX_SLAVE_ID}")
     if not 1 <= len(pdu) <= MAX_ADU_BYTES - 3:
@@ -114,7 +117,12 @@ def _response_length(buf: bytearray, start: int, available: int) -> int | None:
     if function in _COUNTED_RESPONSE:
         return 5 + buf[start + 2] if available >= 3 else _NEED_MORE
     if function & EXCEPTION_FLAG and function != EXCEPTION_FLAG:
-        return 5
+        # An exception reply carries a defined code (Application Protocol §7): a candidate
+        # with code 0 is a chance CRC match inside a real reply, and as it ends first it
+        # would otherwise beat the reply it sits in (09 04 06 00 09 84 00 C2 C2 23 53).
+        if available < 3:
+            return _NEED_MORE
+        return 5 if buf[start + 2] in EXCEPTION_CODES else _IMPOSSIBLE
     return _IMPOSSIBLE
 
 
@@ -129,7 +137,10 @@ class RtuDecoder:
     output independent of how the stream was split into reads. The price: a chance CRC match
     inside a frame (about 1 in 65536 per inner "id, function" pair that passes the filter) is
     taken for a frame; naming ``slave_ids`` makes such pairs rare, which is why masters and
-    servers should. ``detect_unsupported`` also
+    servers should. ``functions`` does the same for function codes: a client names the one
+    its request used, and a candidate of another function (or an exception reply to another
+    function) is garbage, not a reply that could end first and beat the awaited one.
+    ``detect_unsupported`` also
     reports CRC-valid requests with function codes the decoder does not frame, when such a
     request is the whole buffer (a server that answers them with exception 01 needs to see
     them; off by default because a chance CRC match over garbage would then be reported as a
@@ -141,11 +152,14 @@ class RtuDecoder:
         role: Role,
         *,
         slave_ids: Iterable[int] | None = None,
+        functions: Iterable[int] | None = None,
         detect_unsupported: bool = False,
     ) -> None:
         self._role = role
         self._allowed = bytearray(256)
+        self._functions_allowed = bytearray(b"\x01" * 256)
         self.slave_ids = slave_ids
+        self.functions = functions
         self._length = _request_length if role is Role.REQUESTS else _response_length
         self._detect_unsupported = detect_unsupported and role is Role.REQUESTS
         self._buf = bytearray()
@@ -174,11 +188,31 @@ class RtuDecoder:
             self._allowed[slave] = wanted is None or slave in wanted
         self._allowed[0] = self._role is Role.REQUESTS
 
+    @property
+    def functions(self) -> frozenset[int] | None:
+        """The function codes whose frames are wanted (None: every one); an exception reply
+        counts as its function's (code | 0x80). Frames of others count as garbage."""
+        return self._functions
+
+    @functions.setter
+    def functions(self, functions: Iterable[int] | None) -> None:
+        wanted = None if functions is None else frozenset(functions)
+        if wanted is not None and not all(0 < f < EXCEPTION_FLAG for f in wanted):
+            raise CommandRangeError(f"function codes {sorted(wanted)} are outside 1..127")
+        self._functions = wanted
+        for byte in range(256):
+            self._functions_allowed[byte] = wanted is None or byte & 0x7F in wanted
+
     def _eligible(self, buf: bytearray, start: int) -> bool:
         slave = buf[start]
         if not self._allowed[slave]:
             return False
-        return slave != 0 or (len(buf) - start < 2 or buf[start + 1] in _BROADCAST_FUNCTIONS)
+        if len(buf) - start < 2:
+            return True
+        function = buf[start + 1]
+        if not self._functions_allowed[function]:
+            return False
+        return slave != 0 or function in _BROADCAST_FUNCTIONS
 
     @property
     def buffered(self) -> int:

@@ -11,8 +11,12 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from graspio.protocols.errors import ChecksumError
+from graspio.protocols.errors import ChecksumError, CommandRangeError, FrameError
 from graspio.protocols.modbus_pdu import (
+    EXCEPTION_CODES,
+    ExceptionResponse,
+    FunctionCode,
+    RegistersResponse,
     encode_request,
     encode_response,
     parse_request,
@@ -23,6 +27,7 @@ from graspio.protocols.modbus_rtu import (
     RtuDecoder,
     RtuFrame,
     decode_frame,
+    encode_frame,
     encode_request_frame,
     encode_response_frame,
 )
@@ -85,3 +90,52 @@ def test_misprinted_crc_of_section_3_4_is_rejected(golden: dict[str, Any]) -> No
     with pytest.raises(ChecksumError):
         decode_frame(misprinted)
     assert RtuDecoder(Role.RESPONSES).feed(misprinted) == []
+
+
+# A valid FC04 reply (registers 0x0009, 0x8400, 0xC2C2) whose bytes 4..8, "09 84 00 C2 C2",
+# pass the CRC as an exception reply of slave 9 to FC04 with code 0. That candidate ends first,
+# so before code 0 was refused the client reported "DeviceRejectedError code 0" for it.
+CHANCE_EXCEPTION_INSIDE_FC04 = bytes.fromhex("09 04 06 00 09 84 00 C2 C2 23 53")
+
+
+def test_a_chance_exception_with_code_0_does_not_beat_the_reply_it_sits_in() -> None:
+    wire = CHANCE_EXCEPTION_INSIDE_FC04
+    assert decode_frame(wire[4:9]) == RtuFrame(9, bytes.fromhex("84 00"))  # the chance match
+    for decoder in (RtuDecoder(Role.RESPONSES), RtuDecoder(Role.RESPONSES, slave_ids=(9,))):
+        assert decoder.feed(wire) == [RtuFrame(9, wire[1:-2])]
+    by_byte = RtuDecoder(Role.RESPONSES)
+    frames = [frame for byte in wire for frame in by_byte.feed(bytes((byte,)))]
+    assert frames == [RtuFrame(9, wire[1:-2])]
+    assert parse_response(frames[0].pdu) == RegistersResponse(
+        FunctionCode.READ_INPUT_REGISTERS, (0x0009, 0x8400, 0xC2C2)
+    )
+
+
+@pytest.mark.parametrize("code", [0x00, 0x0C, 0xFF])
+def test_an_exception_code_modbus_does_not_define_is_no_frame(code: int) -> None:
+    wire = encode_frame(9, bytes((0x84, code)))
+    assert RtuDecoder(Role.RESPONSES).feed(wire) == []
+    with pytest.raises(FrameError):
+        parse_response(wire[1:-2])
+    with pytest.raises(CommandRangeError):
+        encode_response(ExceptionResponse(0x04, code))
+
+
+@pytest.mark.parametrize("code", list(EXCEPTION_CODES))
+def test_every_defined_exception_code_decodes(code: int) -> None:
+    wire = encode_response_frame(9, ExceptionResponse(0x04, code))
+    assert RtuDecoder(Role.RESPONSES).feed(wire) == [RtuFrame(9, wire[1:-2])]
+
+
+def test_a_decoder_told_the_function_hunts_past_replies_to_other_functions() -> None:
+    """A client waiting for FC04 skips an exception reply to FC03 (or an FC03 reply), valid or
+    not, and takes the FC04 reply after it."""
+    other = encode_response_frame(9, ExceptionResponse(0x03, 0x02))
+    fc03 = encode_response_frame(9, RegistersResponse(FunctionCode.READ_HOLDING_REGISTERS, (1,)))
+    wanted = encode_response_frame(9, RegistersResponse(FunctionCode.READ_INPUT_REGISTERS, (7,)))
+    decoder = RtuDecoder(Role.RESPONSES, slave_ids=(9,), functions=(0x04,))
+    assert decoder.feed(other + fc03 + wanted) == [RtuFrame(9, wanted[1:-2])]
+    own_exception = encode_response_frame(9, ExceptionResponse(0x04, 0x02))
+    assert decoder.feed(own_exception) == [RtuFrame(9, own_exception[1:-2])]
+    with pytest.raises(CommandRangeError):
+        decoder.functions = (0x84,)

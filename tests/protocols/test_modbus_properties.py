@@ -70,7 +70,7 @@ responses = st.one_of(
     st.builds(RegistersResponse, st.sampled_from([FC03, FC04, FC23]), _words(1, 125)),
     st.builds(WriteSingleRegister, u16, u16),
     st.builds(WriteMultipleResponse, u16, st.integers(1, 123)),
-    st.builds(ExceptionResponse, st.integers(1, 0x7F), st.integers(1, 0xFF)),
+    st.builds(ExceptionResponse, st.integers(1, 0x7F), st.integers(1, 0x0B)),
 )
 PDUS = {Role.REQUESTS: requests, Role.RESPONSES: responses}
 ENCODE: dict[Role, Callable[[int, object], bytes]] = {
