@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
+from typing import SupportsFloat, SupportsIndex, cast
 
 from graspio.drivers.errors import CommandRangeError
 
@@ -78,7 +80,7 @@ def integral_in_range(name: str, value: object, low: int, high: int) -> int:
     wanted = f"an integer in {low}..{high}"
     if not _is_integer(value):
         raise _refuse(name, value, wanted)
-    number = int(value)  # type: ignore[call-overload]
+    number = operator.index(cast(SupportsIndex, value))
     if not low <= number <= high:
         raise _refuse(name, value, wanted)
     return number
@@ -90,7 +92,7 @@ def finite_in_range(name: str, value: object, low: float, high: float, *, unit: 
     wanted = f"a finite number in {low:g}..{high:g}{suffix}"
     if not _is_real(value):
         raise _refuse(name, value, wanted)
-    number = float(value)  # type: ignore[arg-type]
+    number = float(cast(SupportsFloat, value))
     if not (math.isfinite(number) and low <= number <= high):
         raise _refuse(name, value, wanted)
     return number
@@ -103,7 +105,7 @@ def finite_positive(name: str, value: object, *, unit: str = "", high: float = m
     wanted = f"a finite number above 0{suffix}{top}"
     if not _is_real(value):
         raise _refuse(name, value, wanted)
-    number = float(value)  # type: ignore[arg-type]
+    number = float(cast(SupportsFloat, value))
     if not (math.isfinite(number) and 0.0 < number <= high):
         raise _refuse(name, value, wanted)
     return number
@@ -131,7 +133,7 @@ def i2c_address(name: str, value: object) -> int:
     low, high = I2C_ADDRESS_RANGE
     if not _is_integer(value):
         raise _refuse(name, value, f"an integer 7-bit address in {low:#04x}..{high:#04x}")
-    number = int(value)  # type: ignore[call-overload]
+    number = operator.index(cast(SupportsIndex, value))
     if not low <= number <= high:
         raise CommandRangeError(
             f"{name} {_shown(value)} is not an I2C address a device may take: "

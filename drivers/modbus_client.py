@@ -147,7 +147,7 @@ class ModbusRtuClient:
             decoder = self._decoders[slave_id] = RtuDecoder(Role.RESPONSES, slave_ids=(slave_id,))
         # Only replies to this request's function, too: an exception frame for another function
         # (or a chance match of one inside the awaited reply) must not pose as the answer.
-        if decoder.functions != {function}:
+        if decoder.functions != frozenset((function,)):
             decoder.functions = (function,)
         with serial_errors(self.port_name):
             if port.timeout != self.response_timeout_s:

@@ -16,10 +16,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
-    CommandRangeError,
-    DeviceFaultError,
     DeviceTimeoutError,
     GraspioError,
     LifecycleError,
@@ -33,8 +32,15 @@ from graspio.drivers.interfaces import (
     MoveOutcome,
     MoveResult,
 )
-from graspio.drivers.modbus_client import ModbusRtuClient
-from graspio.drivers.robotiq_state import fault_info, gripper_state, move_outcome
+from graspio.drivers.modbus_client import MAX_BAUD, ModbusRtuClient
+from graspio.drivers.robotiq_state import (
+    checked_force_n,
+    checked_speed_mm_s,
+    fault_error,
+    gripper_state,
+    move_outcome,
+)
+from graspio.protocols.modbus_rtu import MAX_SLAVE_ID
 from graspio.protocols.robotiq import (
     COMMAND_ADDRESS,
     DEFAULT_BAUD,
@@ -73,9 +79,14 @@ class RobotiqGripper:
         force_n: float | None = None,
     ) -> None:
         self.model: ModelSpec = model_spec(model)
-        if not 1 <= slave_id <= 247:
-            raise CommandRangeError(f"slave id {slave_id} is outside 1..247")
-        self.slave_id = slave_id
+        self.slave_id = checks.integral_in_range("slave_id", slave_id, 1, MAX_SLAVE_ID)
+        # Checked even when a shared client makes them unused: a NaN is a mistake either way.
+        checks.timeout_s("response_timeout_s", response_timeout_s)
+        checks.integral_in_range("baudrate", baudrate, 1, MAX_BAUD)
+        self.activation_timeout_s = checks.timeout_s("activation_timeout_s", activation_timeout_s)
+        speed, force = self.model.speed_mm_s, self.model.force_n
+        self.default_speed_mm_s = checked_speed_mm_s(self.model, speed_mm_s, speed[1])
+        self.default_force_n = checked_force_n(self.model, force_n, (force[0] + force[1]) / 2)
         if isinstance(port, ModbusRtuClient):
             self._client, self._owns_client = port, False
             self._clock: Clock = clock or port._clock
@@ -89,12 +100,6 @@ class RobotiqGripper:
                 retries=retries,
             )
             self._owns_client = True
-        self.activation_timeout_s = activation_timeout_s
-        high_v = self.model.speed_mm_s[1]
-        low_f, high_f = self.model.force_n
-        self.default_speed_mm_s = high_v if speed_mm_s is None else speed_mm_s
-        self.default_force_n = (low_f + high_f) / 2 if force_n is None else force_n
-        # Validate the defaults now, not at the first move.
         self._default_rSP = self.model.mm_s_to_speed(self.default_speed_mm_s)
         self._default_rFR = self.model.n_to_force(self.default_force_n)
         self._lifecycle = LifecycleState.CLOSED
@@ -140,12 +145,13 @@ class RobotiqGripper:
         if self._lifecycle is LifecycleState.OPEN:
             self.configure()
         self._require(LifecycleState.CONFIGURED, LifecycleState.ACTIVE)
+        bound = checks.timeout_s_or_none("timeout_s", timeout_s) or self.activation_timeout_s
         status, state = self._read_status()
         already = status.gSTA == ActivationStatus.COMPLETED and not (
             state.fault and state.fault.major
         )
         if reset or not already:
-            state = self._run_activation(timeout_s or self.activation_timeout_s)
+            state = self._run_activation(bound)
         self._lifecycle = LifecycleState.ACTIVE
         return state
 
@@ -199,9 +205,13 @@ class RobotiqGripper:
         timeout_s: float | None = None,
     ) -> MoveResult | None:
         """Go to ``position`` (rPR 0 = open .. 255 = closed) at ``speed`` and ``force`` (0..255)."""
-        rSP = self._default_rSP if speed is None else speed
-        rFR = self._default_rFR if force is None else force
-        command = RobotiqCommand(rACT=1, rGTO=1, rPR=position, rSP=rSP, rFR=rFR)
+        # Every value is checked before the status read that precedes the command.
+        byte = checks.integral_in_range
+        rPR = byte("position", position, 0, 255)
+        rSP = self._default_rSP if speed is None else byte("speed", speed, 0, 255)
+        rFR = self._default_rFR if force is None else byte("force", force, 0, 255)
+        timeout_s = checks.timeout_s_or_none("timeout_s", timeout_s)
+        command = RobotiqCommand(rACT=1, rGTO=1, rPR=rPR, rSP=rSP, rFR=rFR)
         self._go(command)
         return self.wait_for_motion(timeout_s) if wait else None
 
@@ -215,13 +225,11 @@ class RobotiqGripper:
         timeout_s: float | None = None,
     ) -> MoveResult | None:
         """Go to a jaw opening in mm at ``speed_mm_s`` with the force limit ``force_n``."""
-        if not 0.0 <= opening_mm <= self.model.stroke_mm:
-            raise CommandRangeError(
-                f"opening {opening_mm} mm is outside 0..{self.model.stroke_mm} mm "
-                f"({self.model.name})"
-            )
-        speed_mm_s = self.default_speed_mm_s if speed_mm_s is None else speed_mm_s
-        force_n = self.default_force_n if force_n is None else force_n
+        opening_mm = checks.finite_in_range(
+            f"opening ({self.model.name})", opening_mm, 0.0, self.model.stroke_mm, unit="mm"
+        )
+        speed_mm_s = checked_speed_mm_s(self.model, speed_mm_s, self.default_speed_mm_s)
+        force_n = checked_force_n(self.model, force_n, self.default_force_n)
         count = round(self.model.mm_to_count(opening_mm))
         return self.move_counts(
             count,
@@ -243,7 +251,7 @@ class RobotiqGripper:
 
     def tighten(self, force_n: float) -> GripperState:
         """Raise the force limit on a held object: the jaws push on (rFR rises, rPR kept)."""
-        rFR = self.model.n_to_force(force_n)
+        rFR = self.model.n_to_force(checked_force_n(self.model, force_n, self.default_force_n))
         status, _ = self._fresh_status_for_motion()
         if not status.gGTO or status.gPR != self._command.rPR:
             raise LifecycleError("tighten() needs a move in progress or finished on an object")
@@ -263,6 +271,7 @@ class RobotiqGripper:
         gOBJ read as the outcome. The bound defaults to the stroke's duration at the commanded
         speed, plus a second.
         """
+        timeout_s = checks.timeout_s_or_none("timeout_s", timeout_s)
         self._require_open()
         command = self._command
         if not command.rGTO:
@@ -288,6 +297,7 @@ class RobotiqGripper:
 
         Ends in the major fault 0x0F, as on the gripper; `recover` reactivates it.
         """
+        timeout_s = checks.timeout_s("timeout_s", timeout_s)
         self._require_open()
         self._write(RobotiqCommand(rACT=1, rATR=1, rARD=int(opening)))
         code = FaultCode.AUTO_RELEASE_COMPLETED
@@ -295,8 +305,9 @@ class RobotiqGripper:
 
     def recover(self, *, timeout_s: float | None = None) -> GripperState:
         """Clear a latched major fault: reset (rACT 0), then reactivate. The jaws sweep."""
+        bound = checks.timeout_s_or_none("timeout_s", timeout_s) or self.activation_timeout_s
         self._require_open()
-        state = self._run_activation(timeout_s or self.activation_timeout_s)
+        state = self._run_activation(bound)
         if self._lifecycle is not LifecycleState.CLOSED:
             self._lifecycle = LifecycleState.ACTIVE
         return state
@@ -338,7 +349,7 @@ class RobotiqGripper:
         status, state = self._read_status()
         fault = state.fault
         if fault is not None and (fault.major or fault.code == FaultCode.OVERTEMPERATURE):
-            raise _fault_error(self.slave_id, fault.code, "refuses to move")
+            raise fault_error(self.slave_id, fault.code, "refuses to move")
         if status.gSTA != ActivationStatus.COMPLETED:
             raise NotActiveError(
                 f"gripper {self.slave_id} reports activation status {status.gSTA}, not completed"
@@ -380,17 +391,7 @@ class RobotiqGripper:
 
         def activated(status: RobotiqStatus) -> bool:
             if status.gFLT >= 0x0A:
-                raise _fault_error(self.slave_id, status.gFLT, "activation failed")
+                raise fault_error(self.slave_id, status.gFLT, "activation failed")
             return status.gSTA == ActivationStatus.COMPLETED
 
         return self._wait_until(activated, timeout_s, "complete activation")[1]
-
-
-def _fault_error(slave_id: int, code: int, context: str) -> DeviceFaultError:
-    fault = fault_info(code)
-    assert fault is not None
-    return DeviceFaultError(
-        f"gripper {slave_id} {context}: fault 0x{code:02X} {fault.name}, {fault.meaning}",
-        code,
-        fault.name,
-    )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from graspio.drivers import checks
+from graspio.drivers.errors import DeviceFaultError
 from graspio.drivers.interfaces import FaultInfo, GripperMotion, GripperState, MoveOutcome
 from graspio.protocols.robotiq import (
     ActivationStatus,
@@ -56,3 +58,30 @@ def gripper_state(status: RobotiqStatus, model: ModelSpec, timestamp_s: float) -
         current_ma=10.0 * status.gCU,
         fault=fault_info(status.gFLT),
     )
+
+
+def fault_error(slave_id: int, code: int, context: str) -> DeviceFaultError:
+    """The error for gripper ``slave_id`` reporting fault ``code`` (not 0) in ``context``."""
+    fault = fault_info(code)
+    assert fault is not None
+    return DeviceFaultError(
+        f"gripper {slave_id} {context}: fault 0x{code:02X} {fault.name}, {fault.meaning}",
+        code,
+        fault.name,
+    )
+
+
+def checked_speed_mm_s(model: ModelSpec, value: object, default: float) -> float:
+    """A jaw speed (mm/s) checked finite and within the model's range; None: ``default``."""
+    if value is None:
+        return default
+    low, high = model.speed_mm_s
+    return checks.finite_in_range(f"speed ({model.name})", value, low, high, unit="mm/s")
+
+
+def checked_force_n(model: ModelSpec, value: object, default: float) -> float:
+    """A force limit (N) checked finite and within the model's range; None: ``default``."""
+    if value is None:
+        return default
+    low, high = model.force_n
+    return checks.finite_in_range(f"force ({model.name})", value, low, high, unit="N")
