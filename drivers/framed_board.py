@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import logging
 from abc import abstractmethod
+from collections.abc import Callable
 from typing import ClassVar, Generic, Self, TypeVar
 
+from graspio.drivers import checks
 from graspio.drivers.errors import (
-    CommandRangeError,
     DeviceFaultError,
     DeviceTimeoutError,
     GraspioError,
@@ -85,8 +86,7 @@ class FramedBoard(Generic[SampleT]):
             queue_frames=queue_frames,
             stream_types=(self.STREAM_TYPE,),
         )
-        self._check_rate(rate_hz, self.DEFAULT_MAX_RATE_HZ)
-        self._rate_hz = rate_hz
+        self._rate_hz = self._check_rate(rate_hz, self.DEFAULT_MAX_RATE_HZ)
         self._max_rate_hz = self.DEFAULT_MAX_RATE_HZ
         self._lifecycle = LifecycleState.CLOSED
         self._info: Info | None = None
@@ -157,22 +157,30 @@ class FramedBoard(Generic[SampleT]):
 
     def configure(self) -> None:
         """Send the configuration (SET_CONFIG) to the board."""
+        self._configure_with(self._apply_config)
+
+    def _configure_with(self, send: Callable[[], None]) -> None:
+        """Refuse outside open/configured, then ``send`` the SET_CONFIGs. Subclasses check
+        their new values before and store them only after: a refused call changes nothing."""
         self._require(LifecycleState.OPEN, LifecycleState.CONFIGURED)
-        self._apply_config()
+        send()
         self._lifecycle = LifecycleState.CONFIGURED
 
     def activate(self, rate_hz: int | None = None) -> None:
         """Start the stream (START_STREAM) at ``rate_hz`` (default: the constructor's)."""
+        rate = self._rate_hz if rate_hz is None else rate_hz
+        if self._lifecycle is not LifecycleState.CLOSED:
+            self._check_rate(rate, self._max_rate_hz)  # before configure sends anything
         if self._lifecycle is LifecycleState.OPEN:
             self.configure()
         self._require(LifecycleState.CONFIGURED, LifecycleState.ACTIVE)
-        self.set_rate(rate_hz or self._rate_hz, start=True)
+        self.set_rate(rate, start=True)
         self._lifecycle = LifecycleState.ACTIVE
 
     def set_rate(self, rate_hz: int, *, start: bool = False) -> None:
         """Change the stream rate; while streaming the board switches at once (START_STREAM)."""
         self._require_open()
-        self._check_rate(rate_hz, self._max_rate_hz)
+        rate_hz = self._check_rate(rate_hz, self._max_rate_hz)
         self._line_load(rate_hz)
         if start or self._lifecycle is LifecycleState.ACTIVE:
             self._link.request(MessageType.START_STREAM, start_stream(rate_hz))
@@ -239,9 +247,13 @@ class FramedBoard(Generic[SampleT]):
         BROWN_OUT) once the frames from before a board reset are read: the board has dropped its
         stream and configuration, the driver is back to open, and `activate` starts it again.
         """
+        bound = (
+            self.read_timeout_s
+            if timeout_s is None
+            else checks.finite_non_negative("timeout_s", timeout_s)
+        )
         self._require_open()
         link = self._link
-        bound = self.read_timeout_s if timeout_s is None else timeout_s
         deadline = link.clock.now() + bound
         while True:
             if not link.queued:
@@ -318,11 +330,9 @@ class FramedBoard(Generic[SampleT]):
             )
         return load
 
-    def _check_rate(self, rate_hz: int, max_rate_hz: int) -> None:
-        if not 1 <= rate_hz <= max_rate_hz:
-            raise CommandRangeError(
-                f"{self.KIND} stream rate {rate_hz} Hz is outside 1..{max_rate_hz} Hz"
-            )
+    def _check_rate(self, rate_hz: object, max_rate_hz: int) -> int:
+        """A stream rate in whole hertz (the wire's u16), 1..the board's maximum."""
+        return checks.integral_in_range(f"{self.KIND} rate_hz", rate_hz, 1, max_rate_hz)
 
     def _require(self, allowed: LifecycleState, target: LifecycleState) -> None:
         if self._lifecycle not in (allowed, target):

@@ -35,6 +35,7 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 
 import serial
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
     DeviceRejectedError,
@@ -70,6 +71,9 @@ __all__ = [
 _log = logging.getLogger(__name__)
 
 DEFAULT_BAUD = 921600
+MAX_BAUD = 12_000_000
+MAX_QUEUE_FRAMES = 1_000_000
+"""A stream frame queue bound: the queue holds every frame until read, so it must end."""
 RESPONSE_TIMEOUT_S = 0.1
 """A board answers every command within 20 ms (§2); five times that is the default bound."""
 IDLE_ABANDON_S = 0.005
@@ -117,12 +121,11 @@ class FramedLink:
         queue_frames: int = 1024,
         stream_types: Collection[int] = _STREAM_TYPES,
     ) -> None:
-        if response_timeout_s <= 0 or idle_abandon_s <= 0 or queue_frames <= 0:
-            raise ValueError("timeouts and the queue size must be positive")
         self.port_name = port
-        self.baudrate = baudrate
-        self.response_timeout_s = response_timeout_s
-        self.idle_abandon_s = idle_abandon_s
+        self.baudrate = checks.integral_in_range("baudrate", baudrate, 1, MAX_BAUD)
+        self.response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
+        self.idle_abandon_s = checks.timeout_s("idle_abandon_s", idle_abandon_s)
+        queue_frames = checks.integral_in_range("queue_frames", queue_frames, 1, MAX_QUEUE_FRAMES)
         self._clock: Clock = clock or REAL_CLOCK
         self._stream_types = frozenset(int(t) for t in stream_types)
         self._queue: deque[QueuedFrame] = deque()

@@ -17,7 +17,8 @@ from __future__ import annotations
 from typing import TypeVar
 
 import numpy as np
-from graspio.drivers.errors import CommandRangeError, FrameError
+from graspio.drivers import checks
+from graspio.drivers.errors import FrameError
 from graspio.drivers.framed_board import FramedBoard
 from graspio.drivers.framed_link import (
     DEFAULT_BAUD,
@@ -118,20 +119,24 @@ class ProximityBoard(FramedBoard[ProximitySample]):
     ) -> None:
         """Send emitter current (0..255) and finger mask (0x01..0x07) to the board (SET_CONFIG);
         values not given keep the constructor's (or the last ones set)."""
-        if emitter_current is not None:
-            self._emitter_current = _check_current(emitter_current)
-        if finger_mask is not None:
-            self._finger_mask = _check_mask(finger_mask)
-        super().configure()
+        current = (
+            self._emitter_current if emitter_current is None else _check_current(emitter_current)
+        )
+        mask = self._finger_mask if finger_mask is None else _check_mask(finger_mask)
+        # Checked first, stored only once the board took them: a refused call changes nothing.
+        self._configure_with(lambda: self._send_config(current, mask))
+        self._emitter_current, self._finger_mask = current, mask
 
     def set_emitter_current(self, value: int) -> None:
         """Change the emitter current now; while streaming it applies from the next cycle."""
-        self._set_config(ProximityConfigKey.EMITTER_CURRENT, _check_current(value))
+        value = _check_current(value)
+        self._set_config(ProximityConfigKey.EMITTER_CURRENT, value)
         self._emitter_current = value
 
     def set_finger_mask(self, mask: int) -> None:
         """Change which fingers are sampled; while streaming from the next cycle."""
-        self._set_config(ProximityConfigKey.FINGER_MASK, _check_mask(mask))
+        mask = _check_mask(mask)
+        self._set_config(ProximityConfigKey.FINGER_MASK, mask)
         self._finger_mask = mask
         if self.lifecycle_state is LifecycleState.ACTIVE:
             self._line_load(self.rate_hz)
@@ -140,8 +145,11 @@ class ProximityBoard(FramedBoard[ProximitySample]):
         return OVERHEAD_BYTES + 8 + 25 * len(_fingers_of(self._finger_mask))
 
     def _apply_config(self) -> None:
-        self._set_config(ProximityConfigKey.EMITTER_CURRENT, self._emitter_current)
-        self._set_config(ProximityConfigKey.FINGER_MASK, self._finger_mask)
+        self._send_config(self._emitter_current, self._finger_mask)
+
+    def _send_config(self, emitter_current: int, finger_mask: int) -> None:
+        self._set_config(ProximityConfigKey.EMITTER_CURRENT, emitter_current)
+        self._set_config(ProximityConfigKey.FINGER_MASK, finger_mask)
 
     def _read_info(self, info: Info) -> int:
         self._board = ProximityInfo.decode(info.board_bytes)
@@ -200,17 +208,9 @@ def _finger(number: int, readings: NDArray[np.uint16]) -> ProximityFinger:
     )
 
 
-def _check_current(value: int) -> int:
-    if not _CURRENT.low <= value <= _CURRENT.high:
-        raise CommandRangeError(
-            f"emitter current {value} is outside {_CURRENT.low}..{_CURRENT.high}"
-        )
-    return value
+def _check_current(value: object) -> int:
+    return checks.integral_in_range("emitter_current", value, _CURRENT.low, _CURRENT.high)
 
 
-def _check_mask(mask: int) -> int:
-    if not _MASK.low <= mask <= _MASK.high:
-        raise CommandRangeError(
-            f"finger mask 0x{mask:02X} is outside 0x{_MASK.low:02X}..0x{_MASK.high:02X}"
-        )
-    return mask
+def _check_mask(mask: object) -> int:
+    return checks.integral_in_range("finger_mask", mask, _MASK.low, _MASK.high)

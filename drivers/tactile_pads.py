@@ -17,7 +17,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from graspio.drivers.errors import CommandRangeError, FrameError
+from graspio.drivers import checks
+from graspio.drivers.errors import FrameError
 from graspio.drivers.framed_board import FramedBoard
 from graspio.drivers.framed_link import (
     DEFAULT_BAUD,
@@ -94,13 +95,15 @@ class TactilePads(FramedBoard[TactileSample]):
 
     def configure(self, *, pads_mask: int | None = None) -> None:
         """Send the enabled pads (bit mask 0x01..0x03) to the board (SET_CONFIG)."""
-        if pads_mask is not None:
-            self._pads_mask = _check_mask(pads_mask)
-        super().configure()
+        mask = self._pads_mask if pads_mask is None else _check_mask(pads_mask)
+        # Checked first, stored only once the board took it: a refused call changes nothing.
+        self._configure_with(lambda: self._set_config(TactileConfigKey.PADS_ENABLED, mask))
+        self._pads_mask = mask
 
     def set_pads_mask(self, mask: int) -> None:
         """Change the enabled pads now; while streaming from the next cycle."""
-        self._set_config(TactileConfigKey.PADS_ENABLED, _check_mask(mask))
+        mask = _check_mask(mask)
+        self._set_config(TactileConfigKey.PADS_ENABLED, mask)
         self._pads_mask = mask
 
     def bytes_per_cycle(self) -> int:
@@ -144,9 +147,5 @@ class TactilePads(FramedBoard[TactileSample]):
         )
 
 
-def _check_mask(mask: int) -> int:
-    if not _PADS.low <= mask <= _PADS.high:
-        raise CommandRangeError(
-            f"pads mask 0x{mask:02X} is outside 0x{_PADS.low:02X}..0x{_PADS.high:02X}"
-        )
-    return mask
+def _check_mask(mask: object) -> int:
+    return checks.integral_in_range("pads_mask", mask, _PADS.low, _PADS.high)
