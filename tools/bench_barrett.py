@@ -28,16 +28,6 @@ from graspio.tools.daemons import EmulatorDaemon
 IN_PROCESS_CHANNEL = "bench-barrett"
 
 
-def add_parser(names: Any) -> None:
-    parser = names.add_parser("barrett", help="Barrett hand update() rates, in process and slcan")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
-    parser.add_argument(
-        "--seconds", type=float, default=1.0, help="seconds per measurement per round (default 1)"
-    )
-    parser.set_defaults(measure=measure)
-
-
 def _rate(call: Callable[[], object], seconds: float) -> tuple[int, float]:
     for _ in range(5):  # warm-up: queues, tactile pipeline
         call()
@@ -137,9 +127,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         "all_sensors_hz_slcan": rates["slcan_all"],
         "codec_frames_per_s": codec_frames_per_s(args.seconds),
         "targets": {
-            "positions_hz_in_process": 1000,
-            "positions_hz_slcan": 250,
-            "all_sensors_hz_slcan": 125,
+            "positions_hz_in_process": {"at_least": 1000},
+            "positions_hz_slcan": {"at_least": 250},
+            "all_sensors_hz_slcan": {"at_least": 125},
         },
         # The pads take 6 ms to acquire, then 20 frames cross the bus: each pad's newest complete
         # set is returned with its age, so snapshots can outpace fresh tactile sets.

@@ -24,16 +24,6 @@ from graspio.tools.daemons import EmulatorDaemon
 POLL_BITS = (8 + 11) * 10
 
 
-def add_parser(names: Any) -> None:
-    parser = names.add_parser("robotiq", help="Robotiq status polls per second over a pty")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
-    parser.add_argument(
-        "--seconds", type=float, default=1.0, help="seconds per client per round (default 1)"
-    )
-    parser.set_defaults(measure=measure)
-
-
 def _rate(poll: Callable[[], object], seconds: float) -> tuple[int, float]:
     clock = REAL_CLOCK
     for _ in range(20):  # warm-up

@@ -33,18 +33,6 @@ from graspio.tools.daemons import EmulatorDaemon
 LINE_BYTES_PER_S = 1_000_000 / 10  # 1 Mbaud, 8N1
 
 
-def add_parser(names: Any) -> None:
-    parser = names.add_parser("sensors", help="framed decode, proximity stream, VL6180X bridges")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument(
-        "--stream-seconds", type=float, default=10.0, help="proximity stream length (10 s)"
-    )
-    parser.add_argument(
-        "--seconds", type=float, default=2.0, help="seconds per other measurement (2)"
-    )
-    parser.set_defaults(measure=measure)
-
-
 def _stream_bytes(megabytes: float) -> bytes:
     rng = np.random.default_rng(0)
     chunks: list[bytes] = []
@@ -137,5 +125,8 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         "proximity_frames_received": stream["received"],
         "proximity_stream_seconds": args.stream_seconds,
         "vl6180x_ranges_per_s": bridges,
-        "targets": {"decode_ratio_to_1mbaud": 100, "proximity_frames_lost_10s": 0},
+        "targets": {
+            "decode_ratio_to_1mbaud": {"at_least": 100},
+            "proximity_frames_lost_10s": {"at_most": 0},
+        },
     }

@@ -92,20 +92,6 @@ CASES = (
 )
 
 
-def add_parser(names: Any) -> None:
-    parser = names.add_parser("world", help="world steps per second, lock-step grasp speed-up")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--steps", type=int, default=1200, help="steps per measurement (1200)")
-    parser.add_argument("--repeats", type=int, default=3, help="repeats, median taken (3)")
-    parser.add_argument(
-        "--grasp-s", type=float, default=5.0, help="simulated length of the grasp (5 s)"
-    )
-    parser.add_argument(
-        "--quick", action="store_true", help="a few steps, one short grasp: a smoke test"
-    )
-    parser.set_defaults(measure=measure)
-
-
 # -- sampling the plants ----------------------------------------------------------------------
 
 
@@ -353,5 +339,5 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     result = measure_worlds(steps, repeats)
     result.update(measure_lockstep(grasp_s, repeats, lift_mm))
     result.update({"steps": steps, "repeats": repeats, "grasp_s": grasp_s, "lift_mm": lift_mm})
-    result["targets"] = {"lockstep_speedup": 20}
+    result["targets"] = {"lockstep_speedup": {"at_least": 20}}
     return result

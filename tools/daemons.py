@@ -1,7 +1,17 @@
-"""Starting ``graspio emulate`` daemons as child processes, and stopping them cleanly."""
+"""Starting ``graspio emulate`` daemons as child processes, and stopping them cleanly.
+
+A daemon never outlives the process that started it: `stop` (SIGTERM, then SIGKILL) runs on
+every way out of a ``with`` block, Ctrl-C and SIGTERM included, and on Linux the kernel sends
+the daemon SIGTERM when its parent dies without cleaning up (SIGKILL, a crash):
+``prctl(PR_SET_PDEATHSIG)``, set in the child before it runs graspio. The daemon stays in its
+parent's process group, so a terminal's Ctrl-C reaches it too (it exits 0 on SIGINT).
+"""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import os
 import selectors
 import signal
 import subprocess
@@ -10,6 +20,18 @@ from collections.abc import Sequence
 from types import TracebackType
 
 from graspio.drivers.errors import DeviceTimeoutError, GraspioError
+
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the parent goes (Linux; elsewhere a no-op)."""
+    if not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() == 1:  # the parent died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 class EmulatorDaemon:
@@ -28,8 +50,17 @@ class EmulatorDaemon:
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            start_new_session=False,
+            preexec_fn=_die_with_parent,  # noqa: PLW1509 (only ctypes and a syscall in the child)
         )
-        assert self.process.stdout is not None
+        try:
+            return self._await_port()
+        except BaseException:  # Ctrl-C or SIGTERM while waiting: no daemon left behind
+            self.stop()
+            raise
+
+    def _await_port(self) -> str:
+        assert self.process is not None and self.process.stdout is not None
         with selectors.DefaultSelector() as selector:
             selector.register(self.process.stdout, selectors.EVENT_READ)
             if not selector.select(self.start_timeout_s):

@@ -1,23 +1,19 @@
 """``graspio emulate DEVICE``: serve an emulated device on a pseudo-terminal until signalled.
 
 The port path is the first line of standard output; logs go to standard error. SIGINT or
-SIGTERM stops the daemon, which removes its link (if ``--link`` made one) and exits 0.
+SIGTERM stops the daemon, which removes its link (if ``--link`` made one) and exits 0. Every
+option is checked before the device is built (exit 2 and argparse's one line). Building the
+parsers imports no firmware: `graspio.tools.emulate_devices` is loaded by the command itself.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import time
 from typing import Any
 
-from graspio.emulators.firmware.barrett_bus import barrett_bus
-from graspio.emulators.firmware.robotiq import robotiq_bus
-from graspio.emulators.hosts.pty_host import PtyHost
-from graspio.emulators.hosts.slcan_device import SlcanDevice
-from graspio.emulators.plants import AnalyticGripperPlant, GripperPlant, NoObjectPlant
 from graspio.protocols.robotiq import DEFAULT_BAUD, DEFAULT_SLAVE_ID, MODELS
-from graspio.tools import emulate_sensors
+from graspio.tools import emulate_sensors, options
 from graspio.tools.console import stop_on_signals
 
 log = logging.getLogger("graspio.emulate")
@@ -30,18 +26,26 @@ def add_parser(commands: Any) -> None:
     robotiq.add_argument("--model", choices=sorted(MODELS), default="2F-85")
     robotiq.add_argument(
         "--slave-id",
-        type=int,
+        type=options.slave_id,
         action="append",
         metavar="N",
-        help=f"a gripper at slave id N; repeat for several on one bus (default {DEFAULT_SLAVE_ID})",
+        help=f"a gripper at slave id N (1..247); repeat for several on one bus "
+        f"(default {DEFAULT_SLAVE_ID})",
     )
     robotiq.add_argument(
         "--object-mm",
-        type=float,
+        type=options.distance_mm,
         metavar="W",
-        help="an object W mm wide held between the jaws (analytic plant); default: none",
+        help="an object W mm wide held between the jaws (analytic plant; at most the model's "
+        "stroke); default: none",
     )
-    robotiq.add_argument("--baud", type=int, default=DEFAULT_BAUD, help="line rate for wire timing")
+    robotiq.add_argument(
+        "--baud",
+        type=options.baud,
+        default=DEFAULT_BAUD,
+        metavar="B",
+        help=f"line rate for wire timing (default {DEFAULT_BAUD})",
+    )
     robotiq.add_argument(
         "--wire-timing",
         action="store_true",
@@ -53,7 +57,7 @@ def add_parser(commands: Any) -> None:
         help="answer bad requests with Modbus exceptions (the gripper itself stays silent)",
     )
     add_common(robotiq)
-    robotiq.set_defaults(run=run_robotiq)
+    robotiq.set_defaults(run=run_robotiq, check=check_robotiq, usage_parser=robotiq)
 
     barrett = devices.add_parser(
         "barrett",
@@ -80,22 +84,25 @@ def add_common(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run_robotiq(args: argparse.Namespace) -> int:
+def check_robotiq(args: argparse.Namespace) -> None:
+    """What one option alone cannot say: distinct slave ids, an object the jaws can open on."""
     slave_ids = args.slave_id or [DEFAULT_SLAVE_ID]
-    if len(set(slave_ids)) != len(slave_ids) or not all(1 <= s <= 247 for s in slave_ids):
-        raise SystemExit("graspio emulate robotiq: slave ids must be distinct, in 1..247")
-    plant: GripperPlant = (
-        NoObjectPlant() if args.object_mm is None else AnalyticGripperPlant(args.object_mm)
-    )
-    device = robotiq_bus(
-        {slave: args.model for slave in slave_ids},
-        plant=plant,
-        timing=args.timing,
-        exceptions=args.exceptions,
-        baud=args.baud,
-        wire_timing=args.wire_timing,
-        start_s=time.monotonic(),
-    )
+    if len(set(slave_ids)) != len(slave_ids):
+        raise argparse.ArgumentTypeError(
+            f"--slave-id: each gripper needs its own id (given {', '.join(map(str, slave_ids))})"
+        )
+    stroke = MODELS[args.model].stroke_mm
+    if args.object_mm is not None and args.object_mm > stroke:
+        raise argparse.ArgumentTypeError(
+            f"--object-mm {args.object_mm:g}: wider than the {args.model} opens ({stroke:g} mm)"
+        )
+
+
+def run_robotiq(args: argparse.Namespace) -> int:
+    from graspio.tools.emulate_devices import robotiq  # noqa: PLC0415 (firmware: only to serve)
+
+    slave_ids = args.slave_id or [DEFAULT_SLAVE_ID]
+    device = robotiq(args, slave_ids)
     log.info(
         "Robotiq %s at slave id(s) %s, %s timing%s",
         args.model,
@@ -107,27 +114,27 @@ def run_robotiq(args: argparse.Namespace) -> int:
 
 
 def run_barrett(args: argparse.Namespace) -> int:
-    bus = barrett_bus(
-        firmware=args.firmware,
-        tactile=not args.no_tactile,
-        ft=not args.no_ft,
-        timing=args.timing,
-        start_s=time.monotonic(),
-    )
+    from graspio.tools.emulate_devices import barrett  # noqa: PLC0415 (firmware: only to serve)
+
+    device = barrett(args)
     log.info(
         "Barrett BH8-280, firmware %d, tactile %s, F/T %s, %s timing; open it with "
-        "can.Bus(interface='slcan', channel=PORT, sleep_after_open=0)",
+        "can.Bus(interface='slcan', channel=PORT, bitrate=1_000_000, sleep_after_open=0)",
         args.firmware,
         "off" if args.no_tactile else "on",
         "off" if args.no_ft else "on",
         args.timing,
     )
-    return serve(SlcanDevice(bus), args.link)
+    return serve(device, args.link)
 
 
 def serve(device: Any, link: str | None) -> int:
-    """Serve ``device`` on a pty until SIGINT/SIGTERM; print the port path first."""
-    with stop_on_signals() as stop, PtyHost(device, link=link) as host:
+    """Serve ``device`` on a pty until SIGINT/SIGTERM; print the port path first. With graspio's
+    debug log on (``-v``), every request and reply is logged."""
+    from graspio.emulators.hosts.pty_host import PtyHost  # noqa: PLC0415
+    from graspio.tools.emulate_devices import logged  # noqa: PLC0415
+
+    with stop_on_signals() as stop, PtyHost(logged(device), link=link) as host:
         host.start()
         print(host.path if link is None else link, flush=True)
         log.info("serving on %s%s", host.path, f" (link {link})" if link else "")

@@ -3,35 +3,19 @@
 Each keeps the Robotiq command's contract (tools/emulate.py ``serve``): the port path first on
 standard output, served until SIGINT/SIGTERM. With no world attached every plant shows nothing
 (no surface in range, no contact, no ranging target) unless an option places a simple one.
+Distances and pressures are non-negative; the firmware is imported only to serve
+(`graspio.tools.emulate_devices`).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 from typing import Any
 
-from graspio.emulators.device import ByteDevice
-from graspio.emulators.firmware.i2c_bridges import bridge_with_sensors, parse_sensor_option
-from graspio.emulators.firmware.proximity_board import proximity_board
-from graspio.emulators.firmware.remodel_proximity import remodel_proximity
-from graspio.emulators.firmware.remodel_tactile import remodel_tactile
-from graspio.emulators.firmware.tactile_pads import tactile_pads
-from graspio.emulators.range_plant import FixedTargetPlant, NoTargetPlant, RangePlant
-from graspio.emulators.remodel_plants import NoContactTaxelPlant, TaxelPlant, UniformPressurePlant
-from graspio.emulators.sensor_plants import (
-    ContactPlant,
-    NoContactPlant,
-    NoSurfacePlant,
-    PatchContactPlant,
-    PlanePlant,
-    ProximityPlant,
-)
 from graspio.protocols.errors import CommandRangeError
 from graspio.protocols.remodel import MAX_PROXIMITY_SENSORS
-
-GREY = 0.18
+from graspio.tools import options
 
 
 def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], None]) -> None:
@@ -39,30 +23,39 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
         "proximity", help="fingertip proximity board (PIC18F4550, paper 000), framed stream"
     )
     proximity.add_argument(
-        "--surface-mm", type=float, metavar="D", help="a grey plane D mm before every fingertip"
+        "--surface-mm",
+        type=options.distance_mm,
+        metavar="D",
+        help="a grey plane D mm before every fingertip",
     )
     _seed(proximity)
     add_common(proximity)
-    proximity.set_defaults(run=_runner(_proximity))
+    proximity.set_defaults(run=_runner("proximity"))
 
     pads = devices.add_parser(
         "tactile-pads", help="11 x 11 tactile pad controller (paper 003), framed stream"
     )
     pads.add_argument("--pads", type=int, choices=(1, 2), default=2, help="pads fitted (2)")
     pads.add_argument(
-        "--press-kpa", type=float, metavar="P", help="a 4 mm patch pressing P kPa on each pad"
+        "--press-kpa",
+        type=options.pressure_kpa,
+        metavar="P",
+        help="a 4 mm patch pressing P kPa on each pad",
     )
     _seed(pads)
     add_common(pads)
-    pads.set_defaults(run=_runner(_tactile_pads))
+    pads.set_defaults(run=_runner("tactile_pads_device"))
 
     tactile = devices.add_parser("remodel-tactile", help="REMODEL 5 x 5 tactile finger (paper 002)")
     tactile.add_argument(
-        "--press-kpa", type=float, metavar="P", help="P kPa on every taxel (default: no contact)"
+        "--press-kpa",
+        type=options.pressure_kpa,
+        metavar="P",
+        help="P kPa on every taxel (default: no contact)",
     )
     _seed(tactile)
     add_common(tactile)
-    tactile.set_defaults(run=_runner(_remodel_tactile))
+    tactile.set_defaults(run=_runner("remodel_tactile_device"))
 
     remote = devices.add_parser(
         "remodel-proximity", help="REMODEL proximity finger: VL6180X sensors behind its PIC"
@@ -72,12 +65,12 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
         type=int,
         choices=range(1, MAX_PROXIMITY_SENSORS + 1),
         default=MAX_PROXIMITY_SENSORS,
-        help="VL6180X sensors fitted (4)",
+        help=f"VL6180X sensors fitted (1..{MAX_PROXIMITY_SENSORS}, default 4)",
     )
     _target(remote)
     _seed(remote)
     add_common(remote)
-    remote.set_defaults(run=_runner(_remodel_proximity))
+    remote.set_defaults(run=_runner("remodel_proximity_device"))
 
     for kind, text in (("buspirate", "Bus Pirate v3/v4"), ("usb-iss", "Devantech USB-ISS")):
         bridge = devices.add_parser(kind, help=f"{text} I2C bridge with VL6180X sensors behind it")
@@ -91,23 +84,45 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
         _target(bridge)
         _seed(bridge)
         add_common(bridge)
-        bridge.set_defaults(run=_runner(_bridge), bridge=kind)
+        bridge.set_defaults(
+            run=_runner("bridge"), bridge=kind, check=check_bridge, usage_parser=bridge
+        )
 
 
 def _seed(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=int, default=0, help="noise seed (deterministic)")
+    parser.add_argument(
+        "--seed", type=options.integer, default=0, help="noise seed (an integer; deterministic)"
+    )
 
 
 def _target(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--target-mm", type=float, metavar="D", help="a grey target D mm before every sensor"
+        "--target-mm",
+        type=options.distance_mm,
+        metavar="D",
+        help="a grey target D mm before every sensor",
     )
 
 
-def _runner(build: Callable[[argparse.Namespace, float], ByteDevice]) -> Callable[..., int]:
+def check_bridge(args: argparse.Namespace) -> None:
+    """The ``--vl6180x`` list as a whole: addresses, pins the bridge has, no two alike."""
+    from graspio.emulators.firmware import i2c_bridges  # noqa: PLC0415 (its pins and rules)
+
+    try:
+        sensors = [i2c_bridges.parse_sensor_option(t) for t in args.vl6180x or ["0x29"]]
+        i2c_bridges.check_sensors(args.bridge, sensors)
+    except CommandRangeError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _runner(name: str) -> Callable[..., int]:
     def run(args: argparse.Namespace) -> int:
+        import time  # noqa: PLC0415
+
+        from graspio.tools import emulate_devices  # noqa: PLC0415 (firmware: only to serve)
         from graspio.tools.emulate import serve  # noqa: PLC0415 (emulate imports this module)
 
+        build: Callable[[argparse.Namespace, float], Any] = getattr(emulate_devices, name)
         try:
             device = build(args, time.monotonic())
         except CommandRangeError as exc:
@@ -115,52 +130,3 @@ def _runner(build: Callable[[argparse.Namespace, float], ByteDevice]) -> Callabl
         return serve(device, args.link)
 
     return run
-
-
-def _proximity(args: argparse.Namespace, now: float) -> ByteDevice:
-    plant: ProximityPlant = (
-        NoSurfacePlant() if args.surface_mm is None else PlanePlant(args.surface_mm, GREY)
-    )
-    return proximity_board(plant=plant, timing=args.timing, start_s=now, noise_seed=args.seed)
-
-
-def _tactile_pads(args: argparse.Namespace, now: float) -> ByteDevice:
-    plant: ContactPlant = (
-        NoContactPlant() if args.press_kpa is None else PatchContactPlant(args.press_kpa, 4.0)
-    )
-    return tactile_pads(
-        pads=args.pads, plant=plant, timing=args.timing, start_s=now, noise_seed=args.seed
-    )
-
-
-def _remodel_tactile(args: argparse.Namespace, now: float) -> ByteDevice:
-    plant: TaxelPlant = (
-        NoContactTaxelPlant() if args.press_kpa is None else UniformPressurePlant(args.press_kpa)
-    )
-    return remodel_tactile(plant=plant, timing=args.timing, start_s=now, seed=args.seed)
-
-
-def _range_plant(args: argparse.Namespace) -> RangePlant:
-    return NoTargetPlant() if args.target_mm is None else FixedTargetPlant(args.target_mm, GREY)
-
-
-def _remodel_proximity(args: argparse.Namespace, now: float) -> ByteDevice:
-    return remodel_proximity(
-        sensors=args.sensors,
-        plant=_range_plant(args),
-        timing=args.timing,
-        start_s=now,
-        seed=args.seed,
-    )
-
-
-def _bridge(args: argparse.Namespace, now: float) -> ByteDevice:
-    sensors = [parse_sensor_option(text) for text in args.vl6180x or ["0x29"]]
-    return bridge_with_sensors(
-        args.bridge,
-        sensors,
-        plant=_range_plant(args),
-        timing=args.timing,
-        start_s=now,
-        seed=args.seed,
-    )

@@ -36,23 +36,16 @@ USAGE = (
     "graspio emulate DEVICE [DEVICE ...] --world NAME_OR_FILE [--link PATH] "
     "[--timing {reference,fast}] [--seed N]"
 )
-GLOBAL_FLAGS = ("-v", "--verbose")
 
 
-def world_argv(argv: Sequence[str]) -> tuple[list[str], bool] | None:
-    """If ``argv`` (the command's arguments, program name excluded) is ``[-v] emulate ...
-    --world ...``, the arguments after ``emulate`` and whether ``-v`` was given; else None."""
-    verbose = False
-    for i, arg in enumerate(argv):
-        if arg in GLOBAL_FLAGS:
-            verbose = True
-            continue
-        if arg != "emulate":
-            return None
-        rest = list(argv[i + 1 :])
-        if any(a == "--world" or a.startswith("--world=") for a in rest):
-            return rest, verbose
+def world_argv(argv: Sequence[str]) -> list[str] | None:
+    """If ``argv`` (the command line from the command on, global options removed) is
+    ``emulate ... --world ...``, the arguments after ``emulate``; else None."""
+    if not argv or argv[0] != "emulate":
         return None
+    rest = list(argv[1:])
+    if any(a == "--world" or a.startswith("--world=") for a in rest):
+        return rest
     return None
 
 

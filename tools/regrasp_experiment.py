@@ -8,11 +8,17 @@ sorted by trial, so one seed gives the same summary for any number of workers.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import contextlib
+import ctypes
+import ctypes.util
+import dataclasses
+import json
 import multiprocessing
+import signal
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Generator, Iterable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +38,7 @@ from graspio.tools.regrasp_trials import (
 from tqdm import tqdm
 
 SCENE = "paper003"
+PR_SET_PDEATHSIG = 1
 tqdm.monitor_interval = 0  # no monitor thread: the bar is updated on every finished grasp
 ACTIVE_RTOL = 0.05
 """A grid cell counts as active at >= 0.95 x the mean: the paper's ">= 1" with a margin for
@@ -153,10 +160,31 @@ def _run_one(spec: TrialSpec) -> TrialRecord:
     return record(run_trial(scene, spec, run_grasp))
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM during `run_trials`: the workers are gone; ``records`` are the trials
+    finished by then, sorted by trial."""
+
+    def __init__(self, records: list[TrialRecord]) -> None:
+        super().__init__(f"interrupted after {len(records)} trial(s)")
+        self.records = records
+
+
+def slim(rec: TrialRecord) -> dict[str, Any]:
+    """A record without its tactile maps: what trials.json and the journal keep."""
+    return {k: v for k, v in dataclasses.asdict(rec).items() if not k.endswith("_maps")}
+
+
 def run_trials(
-    specs: Iterable[TrialSpec], *, workers: int = 1, progress: bool = True
+    specs: Iterable[TrialSpec],
+    *,
+    workers: int = 1,
+    progress: bool = True,
+    journal: Path | None = None,
 ) -> list[TrialRecord]:
-    """Run ``specs`` (in ``workers`` processes when > 1); records sorted by trial."""
+    """Run ``specs`` (in ``workers`` processes when > 1); records sorted by trial. Each finished
+    record is appended to ``journal`` (JSON lines) at once, so a run that is killed keeps it.
+    KeyboardInterrupt (Ctrl-C, or SIGTERM as ``graspio`` maps it) stops every worker and raises
+    `Interrupted` with the records finished so far."""
     todo = list(specs)
     bar = tqdm(
         total=len(todo),
@@ -167,24 +195,50 @@ def run_trials(
         dynamic_ncols=True,
     )
     records: list[TrialRecord] = []
-    try:
-        for rec in _results(todo, workers):
-            records.append(rec)
-            bar.update(1)
-    finally:
-        bar.close()
+    with contextlib.ExitStack() as stack:
+        stack.callback(bar.close)
+        log = None if journal is None else stack.enter_context(journal.open("w", encoding="utf-8"))
+        results = stack.enter_context(contextlib.closing(_results(todo, workers)))
+        try:
+            for rec in results:
+                records.append(rec)
+                if log is not None:
+                    log.write(json.dumps(slim(rec), ensure_ascii=False) + "\n")
+                    log.flush()
+                bar.update(1)
+        except KeyboardInterrupt:
+            raise Interrupted(sorted(records, key=lambda r: r.key)) from None
     return sorted(records, key=lambda r: r.key)
 
 
-def _results(todo: list[TrialSpec], workers: int) -> Iterator[TrialRecord]:
+def _worker_init() -> None:
+    """In each worker: Ctrl-C at the terminal reaches the whole process group, but only the
+    parent acts on it (it terminates the pool), so workers ignore SIGINT and print no
+    traceback; SIGTERM (the parent's terminate) kills them at once; and a worker whose parent
+    dies without terminating it (SIGKILL) is sent SIGTERM by the kernel (Linux)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _results(todo: list[TrialSpec], workers: int) -> Generator[TrialRecord, None, None]:
     if workers <= 1:
         for spec in todo:
             yield _run_one(spec)
         return
     # fork: the parent holds no pybullet connection and runs no other thread (tqdm's monitor is
-    # off), and unlike spawn it leaves no resource-tracker process behind.
+    # off), and unlike spawn it leaves no resource-tracker process behind. multiprocessing.Pool,
+    # not ProcessPoolExecutor: its terminate() ends the workers at once on an interrupt, where
+    # the executor would wait for the trials under way.
     context = multiprocessing.get_context("fork")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(_run_one, spec) for spec in todo]
-        for future in cf.as_completed(futures):
-            yield future.result()
+    pool = context.Pool(min(workers, len(todo)) or 1, initializer=_worker_init)
+    try:
+        yield from pool.imap_unordered(_run_one, todo, chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()

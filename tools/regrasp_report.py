@@ -3,7 +3,6 @@ before and after a correction (PNG), ``summary.json`` and every trial in ``trial
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,7 +13,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only: no display, no GUI toolkit
 import matplotlib.pyplot as plt
 import numpy as np
-from graspio.tools.regrasp_experiment import ACTIVE_RTOL, TrialRecord
+from graspio.tools.regrasp_experiment import ACTIVE_RTOL, TrialRecord, slim
 from graspio.tools.regrasp_trials import CONFIGS, OBJECTS
 
 FIGURE = "tactile-correction.png"
@@ -142,16 +141,38 @@ def tactile_figure(examples: Sequence[TrialRecord], path: Path) -> bool:
     return True
 
 
+def _write_trials(records: Sequence[TrialRecord], out: Path) -> None:
+    rows = [slim(r) for r in records]
+    (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+
+
+def write_partial(
+    records: Sequence[TrialRecord],
+    out: Path,
+    *,
+    seed: int,
+    trials: int | None,
+    planned: int,
+    wall_s: float,
+) -> dict[str, Any]:
+    """An interrupted run: the finished trials in trials.json and their summary.json, marked
+    ``"interrupted": true`` with how many of how many were run; no tables or figure (their
+    rates would read as the experiment's)."""
+    out.mkdir(parents=True, exist_ok=True)
+    data = summary(records, seed=seed, trials=trials, wall_s=wall_s)
+    data.update({"interrupted": True, "finished_trials": len(records), "planned_trials": planned})
+    (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    _write_trials(records, out)
+    return data
+
+
 def write_report(
     records: Sequence[TrialRecord], out: Path, *, seed: int, trials: int | None, wall_s: float
 ) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     data = summary(records, seed=seed, trials=trials, wall_s=wall_s)
     (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    slim = [
-        {k: v for k, v in dataclasses.asdict(r).items() if not k.endswith("_maps")} for r in records
-    ]
-    (out / "trials.json").write_text(json.dumps(slim, indent=1) + "\n", encoding="utf-8")
+    _write_trials(records, out)
     has_figure = tactile_figure(_examples(records), out / FIGURE)
     counts = "Table II's trial counts" if trials is None else f"{trials} per cell"
     text = [

@@ -114,14 +114,12 @@ def _is_pty(path: str) -> bool:
 
 
 def test_world_argv_routes_only_emulate_with_world() -> None:
-    assert world_argv(["emulate", "robotiq", "--world", "paper003"]) == (
-        ["robotiq", "--world", "paper003"],
-        False,
-    )
-    assert world_argv(["-v", "emulate", "a", "b", "--world=x.toml"]) == (
-        ["a", "b", "--world=x.toml"],
-        True,
-    )
+    assert world_argv(["emulate", "robotiq", "--world", "paper003"]) == [
+        "robotiq",
+        "--world",
+        "paper003",
+    ]
+    assert world_argv(["emulate", "a", "b", "--world=x.toml"]) == ["a", "b", "--world=x.toml"]
     assert world_argv(["emulate", "robotiq", "--timing", "fast"]) is None
     assert world_argv(["bench", "robotiq", "--world", "paper003"]) is None
     assert world_argv([]) is None
