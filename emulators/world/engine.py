@@ -17,13 +17,30 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import os as _os
+import sys as _sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Self
 
-import pybullet
 from graspio.emulators.clock import SimulatedClock
+
+# pybullet's C extension prints "pybullet build time: ..." to fd 2 when it loads: stderr is for
+# graspio's own messages, so fd 2 points at /dev/null for the import and is put back after it,
+# also when the import fails (the error is then raised with stderr restored).
+_sys.stderr.flush()
+_saved_stderr = _os.dup(2)
+try:
+    _null = _os.open(_os.devnull, _os.O_WRONLY)
+    try:
+        _os.dup2(_null, 2)
+    finally:
+        _os.close(_null)
+    import pybullet
+finally:
+    _os.dup2(_saved_stderr, 2)
+    _os.close(_saved_stderr)
 
 PHYSICS_HZ = 240
 """Fixed step rate: the Robotiq's 200 Hz and the pucks' rates are sampled from it; pybullet's own
