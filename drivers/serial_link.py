@@ -2,11 +2,21 @@
 
 Every serial driver opens its port here, through `serial.serial_for_url`, so a device path
 (/dev/ttyUSB0), a pty daemon's link, or an in-process URL (graspio://...) are the same to it.
+
+A graspio daemon's link (``--link``) is a plain symlink to ``/dev/pts/N`` with a record beside it,
+``.NAME.graspio-link`` (written by `graspio.emulators.hosts.pty_link`; the two sides share only
+that format). pts numbers are reused: a daemon killed with SIGKILL leaves a link that may point
+at a stranger's terminal, so `open_serial` refuses a link whose record says it is stale (its
+daemon is gone, or no longer holds that pts) before opening anything. A symlink with no record
+(a user's ``/dev/serial/by-id`` shortcut) is followed as ever.
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
+import json
+import os
 import termios
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -24,6 +34,60 @@ from graspio.drivers.interfaces import Clock
 _EPS_S = 1e-9
 WRITE_TIMEOUT_S = 0.5
 """A write that cannot drain in this time means nobody reads the line (a full pty buffer)."""
+_MAX_LINK_HOPS = 8
+
+
+def _start_time(pid: int) -> int | None:
+    """Process ``pid``'s start time in clock ticks (/proc/PID/stat field 22); None: no such."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return int(f.read().rpartition(b")")[2].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _stale_reason(link: str) -> str | None:
+    """Why graspio's record says ``link`` is stale; None if it is live or not graspio's."""
+    folder, name = os.path.split(link)
+    try:
+        with open(os.path.join(folder, f".{name}.graspio-link"), encoding="utf-8") as f:
+            record = json.load(f)
+        pid, start, pts = int(record["pid"]), int(record["start"]), str(record["pts"])
+        if record.get("graspio_link") != 1 or os.readlink(link) != pts:
+            return None  # not a record of this link: a symlink graspio did not make
+    except (OSError, ValueError, TypeError, KeyError, AttributeError):
+        return None
+    if _start_time(pid) != start:
+        return f"the graspio daemon that made it (pid {pid}) is gone"
+    try:
+        fds = os.listdir(f"/proc/{pid}/fd")
+    except PermissionError:
+        return None  # another user's daemon: its pid and start time agree
+    except OSError:
+        return f"the graspio daemon that made it (pid {pid}) is gone"
+    for fd in fds:
+        with contextlib.suppress(OSError):
+            if os.readlink(f"/proc/{pid}/fd/{fd}") == pts:
+                return None
+    return f"the graspio daemon that made it (pid {pid}) no longer holds {pts}"
+
+
+def refuse_stale_link(port: str) -> None:
+    """Raise `DeviceNotFoundError` if ``port``, or a symlink it leads through, is a stale graspio
+    link: the pts it names may now be another program's terminal. URLs are left alone."""
+    if "://" in port:
+        return
+    path = port
+    for _ in range(_MAX_LINK_HOPS):
+        if not os.path.islink(path):
+            return
+        reason = _stale_reason(path)
+        if reason is not None:
+            raise DeviceNotFoundError(
+                f"{port!r} is a stale graspio link ({path} -> {os.readlink(path)}): {reason};"
+                " not opened, as that pts may now be another program's terminal"
+            )
+        path = os.path.join(os.path.dirname(path), os.readlink(path))
 
 
 def open_serial(
@@ -33,7 +97,11 @@ def open_serial(
     timeout_s: float | None = 0.0,
     exclusive: bool = True,
 ) -> serial.SerialBase:
-    """Open ``port`` (a device path or a pyserial URL) 8N1, exclusively where the OS allows it."""
+    """Open ``port`` (a device path or a pyserial URL) 8N1, exclusively where the OS allows it.
+
+    A stale graspio link is refused with `DeviceNotFoundError` before anything is opened.
+    """
+    refuse_stale_link(port)
     try:
         return serial.serial_for_url(
             port,

@@ -29,6 +29,7 @@ from typing import Protocol
 
 import serial
 from graspio.emulators.device import ByteDevice
+from graspio.emulators.hosts.uart_line import line_baud_of
 from graspio.protocols.errors import GraspioError
 
 __all__ = [
@@ -112,7 +113,11 @@ class SimulatedDeadlockError(GraspioError, RuntimeError):
 
 @dataclass(eq=False)
 class Endpoint:
-    """A device and the time it lives on, as ports see it. ``cond`` guards every device call."""
+    """A device and the time it lives on, as ports see it. ``cond`` guards every device call.
+
+    ``baud`` is the device's line rate (a port opened at another rate reads and sends garbage,
+    as on a real UART); None: the device has no UART and ignores the rate (USB CDC).
+    """
 
     name: str
     device: ByteDevice
@@ -120,6 +125,7 @@ class Endpoint:
     poll_step_s: float = DEFAULT_POLL_STEP_S
     published: bool = True
     exclusive_open: bool = False
+    baud: int | None = None
     cond: threading.Condition = field(
         default_factory=lambda: threading.Condition(threading.RLock())
     )
@@ -152,8 +158,12 @@ def publish(
     *,
     clock: SteppableClock | None = None,
     poll_step_s: float = DEFAULT_POLL_STEP_S,
+    baud: int | None = None,
 ) -> None:
     """Serve ``device`` at ``graspio://NAME``.
+
+    ``baud``: the device's line rate, by default the ``line_baud`` it states (none: a port's
+    rate is ignored, as a USB CDC device ignores it).
 
     ``clock`` None: ports run on the wall clock (``time.monotonic``) and reads sleep. A
     `SteppableClock`: ports never sleep; a waiting read advances the clock to the device's next
@@ -164,10 +174,14 @@ def publish(
     _check_name(name)
     if poll_step_s < 0:
         raise ValueError(f"poll_step_s {poll_step_s} must not be negative")
+    if baud is None:
+        baud = line_baud_of(device)
+    elif baud <= 0:
+        raise ValueError(f"baud {baud} must be positive")
     with _lock:
         if name in _endpoints:
             raise ValueError(f"an endpoint named {name!r} is already published")
-        _endpoints[name] = Endpoint(name, device, clock, poll_step_s)
+        _endpoints[name] = Endpoint(name, device, clock, poll_step_s, baud=baud)
 
 
 def unpublish(name: str) -> None:
@@ -190,9 +204,10 @@ def publishing(
     *,
     clock: SteppableClock | None = None,
     poll_step_s: float = DEFAULT_POLL_STEP_S,
+    baud: int | None = None,
 ) -> Iterator[str]:
     """`publish` for the duration of a ``with`` block; yields the port URL."""
-    publish(name, device, clock=clock, poll_step_s=poll_step_s)
+    publish(name, device, clock=clock, poll_step_s=poll_step_s, baud=baud)
     try:
         yield url_for(name)
     finally:
@@ -295,7 +310,9 @@ def open_endpoint(url: str, *, exclusive: bool = False) -> Endpoint:
     except Exception as err:
         raise InvalidPortUrlError(f"{url!r}: the {name!r} factory refused: {err}") from err
     # A factory-built device belongs to the one port that opened it: never in the registry.
-    return Endpoint(name, device, clock, published=True, exclusive_open=exclusive)
+    return Endpoint(
+        name, device, clock, published=True, exclusive_open=exclusive, baud=line_baud_of(device)
+    )
 
 
 def close_endpoint(endpoint: Endpoint, *, exclusive: bool) -> None:

@@ -3,8 +3,10 @@
 ``serial.serial_for_url("graspio://NAME", ...)`` finds it once
 `graspio.emulators.hosts.inprocess.register_url_scheme` has run. The port is a `SerialBase`, so
 pyserial users, pymodbus's sync ``ModbusSerialClient`` and python-can's slcan work unchanged; line
-settings (baud rate, parity, ``rtscts``, ``exclusive`` ...) are accepted, and ignored except
-``timeout`` and ``exclusive``.
+settings (parity, ``rtscts`` ...) are accepted and ignored, except ``timeout``, ``exclusive`` and
+the baud rate: a port whose ``baudrate`` is not the endpoint's line rate sends and reads what a
+UART at the wrong rate would (`graspio.emulators.hosts.uart_line.resample`), so the device never
+sees a valid request; an endpoint with no line rate (USB CDC) ignores it.
 
 Every device call happens on the caller's thread, under the endpoint's lock: ``write`` hands the
 bytes to ``device.receive(data, now)`` at once, and ``read``/``in_waiting`` collect what
@@ -30,6 +32,7 @@ from graspio.emulators.hosts.inprocess import (
     close_endpoint,
     open_endpoint,
 )
+from graspio.emulators.hosts.uart_line import FramingError, resample
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_bytes
 
 __all__ = ["Serial"]
@@ -75,7 +78,7 @@ class Serial(SerialBase):  # type: ignore[misc]
         self._rx.clear()
 
     def _reconfigure_port(self) -> None:
-        """Line settings mean nothing in process: accepted, ignored."""
+        """Line settings other than the baud rate (read at each transfer) are ignored."""
 
     def _update_rts_state(self) -> None:
         pass
@@ -100,16 +103,28 @@ class Serial(SerialBase):  # type: ignore[misc]
         device = endpoint.device
         device.advance_to(now)
         out = device.read_output(now)
+        if out and endpoint.baud is not None:
+            # pyserial never sets IGNPAR: a frame with a low stop bit reads as 0x00 (Linux).
+            out, _ = resample(
+                out,
+                sent_baud=endpoint.baud,
+                read_baud=int(self._baudrate),
+                framing_error=FramingError.NUL,
+            )
         if out:
             self._rx += out
 
     def write(self, data: bytes | bytearray | memoryview) -> int:
         payload = bytes(to_bytes(data))
         endpoint = self._live()
+        line = payload
+        if endpoint.baud is not None:
+            line, _ = resample(payload, sent_baud=int(self._baudrate), read_baud=endpoint.baud)
         with endpoint.cond:
             now = endpoint.now()
             endpoint.device.advance_to(now)
-            endpoint.device.receive(payload, now)
+            if line:
+                endpoint.device.receive(line, now)
             endpoint.cond.notify_all()  # a reader on another thread may have output due now
         return len(payload)
 

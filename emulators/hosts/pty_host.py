@@ -10,7 +10,12 @@ design:
   leaves a quiet, writable line and a client that reopens is served again;
 - nobody reading means the ~14-20 kB kernel buffer fills and a blocking write hangs: the master is
   non-blocking, unsent output waits in a bounded buffer and the oldest bytes are dropped past it;
-- pts numbers are reused, so a ``link`` is removed on close (only if it still points at us);
+- pts numbers are reused, so a ``link`` carries a record of its owner beside it, is made only
+  over nothing or a stale graspio link, and is removed on close while the pts is still held
+  (`graspio.emulators.hosts.pty_link`); a driver refuses a stale one before following it;
+- a pty carries bytes at any termios speed, a UART does not: the host reads the rate the client
+  set back from the pair's termios and, when it differs from the device's line rate, hands both
+  sides what a UART at the wrong rate reads (`graspio.emulators.hosts.uart_line`);
 - a client's input flush (pyserial does one on every open and in ``reset_input_buffer``) is seen
   on the master in packet mode (TIOCPKT_FLUSHREAD), and unsent output is dropped with it, so a
   client that reopens never receives replies queued for its predecessor.
@@ -37,7 +42,8 @@ from types import TracebackType
 from typing import Self
 
 from graspio.emulators.device import ByteDevice
-from graspio.emulators.hosts.pty_os import open_raw_pty, remove_link_if_ours, tighten_timer_slack
+from graspio.emulators.hosts.pty_os import open_raw_pty, tighten_timer_slack
+from graspio.emulators.hosts.uart_line import PtyLine, line_baud_of
 
 __all__ = ["IDLE_WAIT_S", "PtyGroup", "PtyHost"]
 
@@ -77,6 +83,11 @@ class PtyHost(_Closable):
     in seconds (monotonic wall time by default); select() timeouts are computed from its
     differences, so it must tick at wall-clock rate. ``max_pending_bytes`` bounds output that no
     client is reading; past it the oldest bytes are dropped (counted in `dropped_bytes`).
+
+    ``baud`` is the line rate of the device's UART, by default the ``line_baud`` the device
+    states; with neither (a USB CDC device) the rate a client sets is ignored, as such hardware
+    ignores it. The line starts at that rate. A link that cannot be made raises
+    `graspio.emulators.hosts.pty_link.LinkRefusedError` (an `OSError`) naming the path and why.
     """
 
     def __init__(
@@ -86,6 +97,7 @@ class PtyHost(_Closable):
         link: str | os.PathLike[str] | None = None,
         clock: Callable[[], float] = time.monotonic,
         max_pending_bytes: int = 65536,
+        baud: int | None = None,
     ) -> None:
         if max_pending_bytes <= 0:
             raise ValueError(f"max_pending_bytes {max_pending_bytes} must be positive")
@@ -105,8 +117,14 @@ class PtyHost(_Closable):
         self.error: BaseException | None = None
         """The exception the device raised on the host thread, if any (the host then closes)."""
 
+        if baud is None:
+            baud = line_baud_of(device)
+        elif baud <= 0:
+            raise ValueError(f"baud {baud} must be positive")
         self._link = Path(link) if link is not None else None
-        self._master, self._slave, self._path = open_raw_pty(self._link)
+        self._master, self._slave, self._path, self._owned_link = open_raw_pty(baud, self._link)
+        self.line = PtyLine(self._slave, baud) if baud is not None else None
+        """The UART between client and device (its rate, its framing errors); None: no UART."""
 
     @property
     def path(self) -> str:
@@ -175,8 +193,8 @@ class PtyHost(_Closable):
             self._released = True
             self._closed = True
         # The link goes first: while we still hold the pts, nobody else can be given its number.
-        if self._link is not None:
-            remove_link_if_ours(self._link, self._path)
+        if self._owned_link is not None:
+            self._owned_link.remove()
         os.close(self._master)
         os.close(self._slave)
 
@@ -198,6 +216,8 @@ class PtyHost(_Closable):
         # dropped rather than handed to the new client.
         if readable or (writable and self._pending):
             data = self._read_master()
+            if data and self.line is not None:
+                data = self.line.from_client(data)
         now = self._clock()
         device = self.device
         if data:
@@ -212,6 +232,8 @@ class PtyHost(_Closable):
             device.advance_to(now)
         self._last_now = now
         out = device.read_output(now)
+        if out and self.line is not None:
+            out = self.line.to_client(out)
         if out:
             self._pending += out
             self._flush()

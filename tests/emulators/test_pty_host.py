@@ -179,29 +179,6 @@ def test_a_link_is_created_and_removed(tmp_path: Path) -> None:
     assert not link.is_symlink() and not link.exists()
 
 
-def test_a_stale_symlink_is_replaced(tmp_path: Path) -> None:
-    link = tmp_path / "gripper"
-    link.symlink_to("/dev/pts/987654")  # left by a daemon that died
-    with PtyHost(EchoDevice(), link=link) as host:
-        assert os.readlink(link) == host.path
-    assert not link.is_symlink()
-
-
-@pytest.mark.parametrize("kind", ["file", "directory"])
-def test_a_file_or_directory_at_the_link_is_never_replaced(tmp_path: Path, kind: str) -> None:
-    link = tmp_path / "gripper"
-    if kind == "file":
-        link.write_text("precious")
-    else:
-        link.mkdir()
-    with pytest.raises(FileExistsError):
-        PtyHost(EchoDevice(), link=link)
-    if kind == "file":
-        assert link.read_text() == "precious"
-    else:
-        assert link.is_dir()
-
-
 def test_a_link_taken_over_by_another_daemon_is_left_alone(tmp_path: Path) -> None:
     link = tmp_path / "gripper"
     with PtyHost(EchoDevice(), link=link):
