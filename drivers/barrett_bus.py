@@ -13,12 +13,14 @@ are no fixed sleeps. python-can and OS errors become graspio transport errors, w
 
 from __future__ import annotations
 
+import contextlib
 import errno
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import can
+from graspio.drivers import checks
 from graspio.drivers.errors import DeviceTimeoutError, DisconnectedError, FrameError, TransportError
 from graspio.drivers.interfaces import Clock
 from graspio.protocols.barrett_puck import (
@@ -36,9 +38,11 @@ __all__ = [
     "PuckLink",
     "property_reply_id",
     "property_value",
+    "shut_down",
 ]
 
 DEFAULT_QUEUE_LEN = 16
+MAX_QUEUE_LEN = 4096
 """Frames kept per reply id: three tactile sets, or sixteen property replies (libbarrett: 10)."""
 
 _RETRY_ERRNOS = frozenset({errno.ENOBUFS, errno.EAGAIN})
@@ -90,8 +94,8 @@ class PuckLink:
         send_timeout_s: float = 0.05,
         name: str = "barrett",
     ) -> None:
-        if queue_len < 1 or send_timeout_s <= 0:
-            raise ValueError("queue_len must be >= 1 and send_timeout_s positive")
+        queue_len = checks.integral_in_range("queue_len", queue_len, 1, MAX_QUEUE_LEN)
+        send_timeout_s = checks.timeout_s("send_timeout_s", send_timeout_s)
         self.bus: can.BusABC = bus
         self.name = name
         self.clock = clock
@@ -296,3 +300,22 @@ def _bus_error(name: str, action: str, exc: BaseException) -> TransportError:
     if isinstance(exc, can.CanTimeoutError):
         return TransportError(f"CAN bus {name}: {action} timed out ({exc})")
     return DisconnectedError(f"CAN bus {name}: {action} failed, the bus went away ({exc})")
+
+
+def shut_down(bus: can.BusABC, name: str) -> None:
+    """Shut ``bus`` down, releasing its port even when the link is already dead.
+
+    python-can's slcan adapter writes "C" (close the channel) before it closes its serial
+    port, and marks itself shut down first: when the adapter or its daemon is gone, that write
+    raises and the port's file descriptor is never closed, nor can a second shutdown close it.
+    So on failure the underlying port is closed here, and the error re-raised as graspio's.
+    """
+    try:
+        bus.shutdown()
+    except (can.CanError, OSError, ValueError) as exc:
+        port = getattr(bus, "serialPortOrig", None)  # python-can's slcan: its pyserial port
+        close = getattr(port, "close", None)
+        if callable(close):
+            with contextlib.suppress(OSError, ValueError):  # already closed: nothing to release
+                close()
+        raise DisconnectedError(f"CAN bus {name} went away while shutting down: {exc}") from exc

@@ -17,13 +17,15 @@ is `barrett_reader`'s one-pass read.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Unpack
 
 import can
 from graspio.drivers import barrett_state as units
-from graspio.drivers.barrett_bus import BusStats, PuckLink
+from graspio.drivers import checks
+from graspio.drivers.barrett_bus import BusStats, PuckLink, shut_down
 from graspio.drivers.barrett_census import (
     HandCensusError,
     PuckInfo,
@@ -34,9 +36,9 @@ from graspio.drivers.barrett_census import (
 )
 from graspio.drivers.barrett_motion import DigitCommander, by_digit, digits_in_order
 from graspio.drivers.barrett_reader import HandReader
-from graspio.drivers.barrett_setup import HandOptions, HandSettings, set_up
+from graspio.drivers.barrett_setup import HandOptions, HandSettings, idle_all, set_up
 from graspio.drivers.clock import REAL_CLOCK
-from graspio.drivers.errors import CommandRangeError, GraspioError, LifecycleError, NotActiveError
+from graspio.drivers.errors import GraspioError, LifecycleError, NotActiveError
 from graspio.drivers.interfaces import (
     ALL_DIGITS,
     FINGERS,
@@ -68,10 +70,8 @@ class BarrettHand:
         **settings: Unpack[HandOptions],
     ) -> None:
         """``ft``: None uses the F/T sensor if it answers, True requires it, False ignores it.
-        ``settings``: `HandSettings` fields (``tactile``, ``torque_limit`` (MT cap, default 2200),
-        ``reply_timeout_s``, ``discovery_timeout_s``, ``wake_spacing_s``, ``wake_settle_s``,
-        ``wake_timeout_s``, ``init_timeout_s`` (HI, fingers and spread each),
-        ``poll_interval_s``, ``tactile_timeout_s``, ``breakaway_counts``), checked here."""
+        ``settings``: `HandSettings` fields (its timeouts, ``tactile``, ``torque_limit``: the MT
+        cap, default 2200, ``breakaway_counts``), checked here before anything is sent."""
         self.settings: HandSettings = replace(HandSettings(), **settings)
         self._clock: Clock = clock or REAL_CLOCK
         self._link = PuckLink(bus, self._clock, queue_len=queue_len, name=name)
@@ -134,6 +134,7 @@ class BarrettHand:
         """Accept motion commands (configuring first if needed). ``initialize`` None runs HI
         only if ``configure`` woke the pucks (an awake hand keeps its zero and whatever it
         holds); True always; False never. ``state`` then holds a fresh snapshot."""
+        checks.timeout_s_or_none("timeout_s", timeout_s)  # before configure sends anything
         if self._lifecycle is LifecycleState.OPEN:
             self.configure()
         self._require(LifecycleState.CONFIGURED, "activate")
@@ -149,17 +150,14 @@ class BarrettHand:
             self._lifecycle = LifecycleState.CONFIGURED
 
     def close(self) -> None:
-        """Idle the motors (MODE 0) and let go of the bus. Safe to call twice."""
+        """Idle the motors (MODE 0) and let go of the bus (shut down with ``owns_bus``, even
+        when the idle commands fail). Safe to call twice. Raises only graspio errors: a bus
+        that fails to shut down is a `DisconnectedError`, after its port is closed anyway."""
         if self._lifecycle is LifecycleState.CLOSED:
             self._release_bus()  # never opened, or open() failed: the bus is still ours
             return
         try:
-            if self._motors is not None:
-                self._motors.set_modes(ALL_DIGITS, Mode.IDLE)
-            elif self._pucks[HAND_IDS[0]].awake:  # opened on an awake hand, never configured
-                mode = self._pucks[HAND_IDS[0]].table().id("MODE")
-                for puck in HAND_IDS:
-                    self._link.send_set(puck, mode, Mode.IDLE, wide=False)
+            idle_all(self._link, self._motors, self._pucks)
         except GraspioError:
             pass  # the bus is gone; nothing more can be told to the pucks
         finally:
@@ -170,10 +168,15 @@ class BarrettHand:
     def _release_bus(self) -> None:
         if self._owns_bus:
             self._owns_bus = False  # shut it once: python-can's slcan writes to the port again
-            self._link.bus.shutdown()
+            shut_down(self._link.bus, self._link.name)
 
     def __enter__(self) -> BarrettHand:
-        self.open()
+        try:
+            self.open()
+        except BaseException:
+            with contextlib.suppress(GraspioError):  # the open error is the one to report
+                self.close()  # no __exit__ follows a failed __enter__: release an owned bus
+            raise
         return self
 
     def __exit__(self, *_: object) -> None:
@@ -258,9 +261,9 @@ class BarrettHand:
         ``torque`` MT (0 .. the ``torque_limit`` cap); both stay set for later moves. ``hold``
         True ends in position mode (HOLD 1: MODE 3 at the target), False in idle (HOLD 0),
         None keeps each puck's HOLD. With ``wait``: bounded, returns the snapshot after."""
-        counts = {d: units.check_count(d, int(c)) for d, c in by_digit(targets).items()}
+        counts = {d: units.check_count(d, c) for d, c in by_digit(targets).items()}
         mv = None if velocity is None else {d: units.check_velocity(d, velocity) for d in counts}
-        motors = self._limits(torque)
+        motors = self._limits(torque, timeout_s)
         motors.trapezoidal(counts, mv, torque, hold)
         return self.wait_for_motion(tuple(counts), timeout_s) if wait else None
 
@@ -275,11 +278,11 @@ class BarrettHand:
         timeout_s: float | None = None,
     ) -> HandState | None:
         """`move_counts` to joint angles (rad) at a joint speed (rad/s)."""
-        counts = {d: units.rad_to_count(d, float(r)) for d, r in by_digit(targets).items()}
+        counts = {d: units.rad_to_count(d, r) for d, r in by_digit(targets).items()}
         mv = None
         if velocity_rad_s is not None:
             mv = {d: units.velocity_to_counts_ms(d, velocity_rad_s) for d in counts}
-        motors = self._limits(torque)
+        motors = self._limits(torque, timeout_s)
         motors.trapezoidal(counts, mv, torque, hold)
         return self.wait_for_motion(tuple(counts), timeout_s) if wait else None
 
@@ -292,9 +295,7 @@ class BarrettHand:
     ) -> None:
         """Velocity mode (MODE 4, TSTOP 0): V counts/ms each, closing positive, which the puck
         clamps to MV (``limit`` sets MV). Streams: returns at once."""
-        v = {
-            d: units.check_velocity(d, int(x), signed=True) for d, x in by_digit(velocities).items()
-        }
+        v = {d: units.check_velocity(d, x, signed=True) for d, x in by_digit(velocities).items()}
         mv = None if limit is None else {d: units.check_velocity(d, limit) for d in v}
         self._limits(torque).velocity(v, mv, torque)
 
@@ -307,7 +308,7 @@ class BarrettHand:
     ) -> None:
         """`set_velocity_counts` with joint speeds (and the MV limit) in rad/s."""
         targets = by_digit(velocities)
-        v = {d: units.velocity_to_counts_ms(d, float(x), signed=True) for d, x in targets.items()}
+        v = {d: units.velocity_to_counts_ms(d, x, signed=True) for d, x in targets.items()}
         mv = None
         if limit_rad_s is not None:
             mv = {d: units.velocity_to_counts_ms(d, limit_rad_s) for d in v}
@@ -348,9 +349,10 @@ class BarrettHand:
     ) -> HandState:
         """Poll MODE until each digit's move has ended (MODE 0, or 3 with HOLD); bounded by
         ``timeout_s`` (default: full travel at MV, twice, plus TSTOP and 1 s)."""
+        bound = checks.timeout_s_or_none("timeout_s", timeout_s)
         motors = self._active()
         chosen = digits_in_order(digits)
-        bound = motors.move_bound_s(chosen, _FULL) if timeout_s is None else timeout_s
+        bound = motors.move_bound_s(chosen, _FULL) if bound is None else bound
         motors.wait_done(chosen, bound, "finish its move")
         return self.update()
 
@@ -368,19 +370,18 @@ class BarrettHand:
             raise NotActiveError("the hand is not activated; call activate() before moving it")
         return self._motors
 
-    def _limits(self, torque: int | None) -> DigitCommander:
-        """Range-check the torque limit, then require activation (both before any frame)."""
-        cap = self.settings.torque_limit
-        if torque is not None and not 0 <= torque <= cap:
-            raise CommandRangeError(
-                f"torque limit MT {torque} is outside 0..{cap} (the hand's torque_limit; "
-                f"at most {units.MAX_TORQUE})"
-            )
+    def _limits(self, torque: int | None, timeout_s: float | None = None) -> DigitCommander:
+        """Check the torque limit (MT, 0..the hand's torque_limit) and the wait's bound, then
+        require activation: all before any frame."""
+        if torque is not None:
+            checks.integral_in_range("torque", torque, 0, self.settings.torque_limit)
+        checks.timeout_s_or_none("timeout_s", timeout_s)
         return self._active()
 
     def _run_hi(self, timeout_s: float | None) -> None:
         assert self._motors is not None
-        self._motors.initialize(self.settings.init_timeout_s if timeout_s is None else timeout_s)
+        bound = checks.timeout_s_or_none("timeout_s", timeout_s)
+        self._motors.initialize(self.settings.init_timeout_s if bound is None else bound)
         self._woken = False
 
     def _command(

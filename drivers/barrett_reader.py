@@ -22,6 +22,7 @@ from collections import deque
 from collections.abc import Sequence
 
 import can
+from graspio.drivers import checks
 from graspio.drivers.barrett_bus import PuckLink, property_reply_id
 from graspio.drivers.barrett_state import finger_state, spread_state, wrench
 from graspio.drivers.barrett_tactile import PAD_COUNT, TactilePipeline
@@ -114,6 +115,8 @@ class HandReader:
         ft: bool = True,
         tactile_max_age_s: float | None = None,
     ) -> HandState:
+        if tactile_max_age_s is not None:
+            checks.finite_non_negative("tactile_max_age_s", tactile_max_age_s)
         link, clock = self._link, self._clock
         pipeline = self.tactile if tactile else None
         link.drain()  # what came before the requests is stale (cleared below), never an answer

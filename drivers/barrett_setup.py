@@ -10,12 +10,13 @@ from dataclasses import dataclass
 from typing import TypedDict
 
 from graspio.drivers import barrett_state as units
+from graspio.drivers import checks
 from graspio.drivers.barrett_bus import PropertyRequest, PuckLink
 from graspio.drivers.barrett_census import PuckInfo
 from graspio.drivers.barrett_motion import PUCKS, DigitCommander
 from graspio.drivers.barrett_reader import HandReader
 from graspio.drivers.interfaces import ALL_DIGITS
-from graspio.protocols.barrett_properties import TACTID_INIT_ERROR, PropertyTable, TactState
+from graspio.protocols.barrett_properties import TACTID_INIT_ERROR, Mode, PropertyTable, TactState
 from graspio.protocols.barrett_puck import HAND_IDS, Group
 
 __all__ = ["HandOptions", "HandSettings", "set_up"]
@@ -41,16 +42,19 @@ class HandSettings:
 
     def __post_init__(self) -> None:
         units.check_torque(self.torque_limit)
-        bounds = (
-            self.reply_timeout_s,
-            self.discovery_timeout_s,
-            self.wake_timeout_s,
-            self.init_timeout_s,
-            self.poll_interval_s,
-            self.tactile_timeout_s,
-        )
-        if min(bounds) <= 0 or min(self.wake_spacing_s, self.wake_settle_s) < 0:
-            raise ValueError("timeouts and the poll interval must be positive")
+        for name in (
+            "reply_timeout_s",
+            "discovery_timeout_s",
+            "wake_timeout_s",
+            "init_timeout_s",
+            "poll_interval_s",
+            "tactile_timeout_s",
+        ):
+            checks.timeout_s(name, getattr(self, name))
+        checks.finite_non_negative("wake_spacing_s", self.wake_spacing_s)
+        checks.finite_non_negative("wake_settle_s", self.wake_settle_s)
+        top = units.FINGER_MAX_COUNT
+        checks.integral_in_range("breakaway_counts", self.breakaway_counts, 0, top)
 
 
 class HandOptions(TypedDict, total=False):
@@ -123,3 +127,14 @@ def set_up(
             link.send_set(puck, table.id("TACT"), TactState.FULL, wide=False)
         reader.tactile.started(link.clock.now())
     return motors, reader
+
+
+def idle_all(link: PuckLink, motors: DigitCommander | None, pucks: Mapping[int, PuckInfo]) -> None:
+    """MODE 0 on every motor puck (closing): through ``motors`` once configured, else directly
+    on a hand that was opened awake and never configured (a sleeping one has nothing to idle)."""
+    if motors is not None:
+        motors.set_modes(ALL_DIGITS, Mode.IDLE)
+    elif pucks[HAND_IDS[0]].awake:
+        mode = pucks[HAND_IDS[0]].table().id("MODE")
+        for puck in HAND_IDS:
+            link.send_set(puck, mode, Mode.IDLE, wide=False)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from graspio.drivers.errors import CommandRangeError
+from graspio.drivers import checks
 from graspio.drivers.interfaces import FingerState, HandDigit, SpreadState, Wrench
 from graspio.protocols.barrett_puck import FORCE_SCALE, TORQUE_SCALE
 
@@ -55,42 +55,35 @@ def count_to_rad(digit: HandDigit, count: float) -> float:
     return count * (_SPREAD_RAD if digit is HandDigit.SPREAD else _FINGER_RAD)
 
 
-def rad_to_count(digit: HandDigit, rad: float) -> int:
-    """The motor count of a joint angle (rounded), range-checked."""
+def rad_to_count(digit: HandDigit, rad: object) -> int:
+    """The motor count of a joint angle (rounded), checked finite and in range."""
     top = SPREAD_MAX_RAD if digit is HandDigit.SPREAD else FINGER_MAX_RAD
-    if not (-1e-9 <= rad <= top + 1e-9):  # NaN fails too
-        raise CommandRangeError(f"{digit.name} target {rad!r} rad is outside 0..{top:.5f} rad")
-    return check_count(digit, round(rad / count_to_rad(digit, 1.0)))
+    angle = checks.finite_in_range(f"{digit.name} target", rad, -1e-9, top + 1e-9, unit="rad")
+    return check_count(digit, round(max(angle, 0.0) / count_to_rad(digit, 1.0)))
 
 
-def check_count(digit: HandDigit, count: int) -> int:
-    top = max_count(digit)
-    if not 0 <= count <= top:
-        raise CommandRangeError(f"{digit.name} target {count} counts is outside 0..{top}")
-    return count
+def check_count(digit: HandDigit, count: object) -> int:
+    """A target in motor counts: an integer in 0..the digit's full travel."""
+    return checks.integral_in_range(f"{digit.name} target (counts)", count, 0, max_count(digit))
 
 
-def velocity_to_counts_ms(digit: HandDigit, rad_s: float, *, signed: bool = False) -> int:
+def velocity_to_counts_ms(digit: HandDigit, rad_s: object, *, signed: bool = False) -> int:
     """A joint speed in rad/s as the pucks' counts per millisecond (MV, or V when signed)."""
-    if not math.isfinite(rad_s):
-        raise CommandRangeError(f"{digit.name} velocity {rad_s!r} rad/s is not finite")
-    return check_velocity(digit, round(rad_s / count_to_rad(digit, 1.0) / 1000.0), signed=signed)
+    top = MAX_VELOCITY_COUNTS_MS * 1000.0 * count_to_rad(digit, 1.0)
+    low = -top if signed else 0.0
+    speed = checks.finite_in_range(f"{digit.name} velocity", rad_s, low, top, unit="rad/s")
+    return check_velocity(digit, round(speed / count_to_rad(digit, 1.0) / 1000.0), signed=signed)
 
 
-def check_velocity(digit: HandDigit, counts_ms: int, *, signed: bool = False) -> int:
+def check_velocity(digit: HandDigit, counts_ms: object, *, signed: bool = False) -> int:
+    """MV (1..500 counts/ms: MV 0 would mean no limit) or, ``signed``, V (-500..500)."""
     low = -MAX_VELOCITY_COUNTS_MS if signed else 1
-    if not low <= counts_ms <= MAX_VELOCITY_COUNTS_MS:
-        raise CommandRangeError(
-            f"{digit.name} velocity {counts_ms} counts/ms is outside "
-            f"{low}..{MAX_VELOCITY_COUNTS_MS} (MV 0 would mean no limit)"
-        )
-    return counts_ms
+    name = f"{digit.name} velocity (counts/ms)"
+    return checks.integral_in_range(name, counts_ms, low, MAX_VELOCITY_COUNTS_MS)
 
 
-def check_torque(torque: int) -> int:
-    if not 0 <= torque <= MAX_TORQUE:
-        raise CommandRangeError(f"torque limit MT {torque} is outside 0..{MAX_TORQUE}")
-    return torque
+def check_torque(torque: object) -> int:
+    return checks.integral_in_range("torque limit MT", torque, 0, MAX_TORQUE)
 
 
 def finger_state(p: int, jp: int | None, sg: int | None, threshold: int) -> FingerState:
