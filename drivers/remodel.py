@@ -22,6 +22,7 @@ from typing import Generic, Self, TypeVar
 
 import numpy as np
 import serial
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
     DeviceFaultError,
@@ -74,6 +75,9 @@ _STATUS = {
 }
 
 
+MAX_BAUD = 12_000_000
+
+
 class WrongBoardError(ProtocolError):
     """The port answers, but not as the expected REMODEL board: ``board_id`` is what ``b``
     returned (None when the answer was not an id at all)."""
@@ -87,12 +91,10 @@ class _PollLink:
     """One board on one serial line: flush, one letter, a bounded read of a fixed length."""
 
     def __init__(self, port: str, clock: Clock, baudrate: int, reply_timeout_s: float) -> None:
-        if reply_timeout_s <= 0:
-            raise ValueError(f"reply_timeout_s {reply_timeout_s} must be positive")
         self.port_name = port
         self.clock = clock
-        self.baudrate = baudrate
-        self.reply_timeout_s = reply_timeout_s
+        self.baudrate = checks.integral_in_range("baudrate", baudrate, 1, MAX_BAUD)
+        self.reply_timeout_s = checks.timeout_s("reply_timeout_s", reply_timeout_s)
         self._serial: serial.SerialBase | None = None
         self._out_of_step = False
         self.timeouts = 0
@@ -166,11 +168,9 @@ class _RemodelFinger(Generic[SampleT]):
     _kind: BoardKind
 
     def __init__(self, link: _PollLink, open_timeout_s: float) -> None:
-        if open_timeout_s <= 0:
-            raise ValueError(f"open_timeout_s {open_timeout_s} must be positive")
         self.port = link.port_name
         self.reply_timeout_s = link.reply_timeout_s
-        self.open_timeout_s = open_timeout_s
+        self.open_timeout_s = checks.timeout_s("open_timeout_s", open_timeout_s)
         self._link = link
         self._lifecycle = LifecycleState.CLOSED
         self._board: BoardId | None = None
@@ -338,8 +338,9 @@ class RemodelProximityFinger(_RemodelFinger[RemodelProximitySample]):
         open_timeout_s: float = 1.0,
         expected_sensors: int | None = None,
     ) -> None:
-        if expected_sensors is not None and not 1 <= expected_sensors <= MAX_PROXIMITY_SENSORS:
-            raise ValueError(f"expected_sensors {expected_sensors} is outside 1..4")
+        if expected_sensors is not None:
+            top = MAX_PROXIMITY_SENSORS
+            checks.integral_in_range("expected_sensors", expected_sensors, 1, top)
         link = _PollLink(port, clock or REAL_CLOCK, baudrate, reply_timeout_s)
         super().__init__(link, open_timeout_s)
         self.expected_sensors = expected_sensors

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
-from graspio.drivers.errors import DeviceTimeoutError, FrameError, ProtocolError
+from graspio.drivers.errors import CommandRangeError, DeviceTimeoutError, FrameError, ProtocolError
 from graspio.drivers.interfaces import Clock, I2CBus, RangeReading
 from graspio.protocols import vl6180x as reg
 from graspio.protocols.vl6180x import RangeStatus
@@ -56,12 +57,11 @@ class VL6180X:
         timeout_s: float = DEFAULT_TIMEOUT_S,
         poll_interval_s: float = POLL_INTERVAL_S,
     ) -> None:
-        reg.address_register_value(address)  # validates 7-bit
         self._bus = bus
-        self._address = address
+        self._address = checks.i2c_address("address", address)
         self._clock: Clock = clock or REAL_CLOCK
-        self.timeout_s = timeout_s
-        self.poll_interval_s = poll_interval_s
+        self.timeout_s = checks.timeout_s("timeout_s", timeout_s)
+        self.poll_interval_s = checks.timeout_s("poll_interval_s", poll_interval_s)
         self._continuous = False
         self.settings_loaded = False
         self.last: RangeReading | None = None
@@ -78,12 +78,15 @@ class VL6180X:
     # ---- register access --------------------------------------------------------------
     def read_register(self, register: int, size: int = 1) -> int:
         """A big-endian register value of ``size`` bytes (1, 2 or 4)."""
+        register, size = _index(register), _size(size)
         data = self._bus.write_read(self._address, reg.encode_index(register), size)
         if len(data) != size:
             raise FrameError(f"VL6180X {self._address:#04x}: {len(data)} bytes, asked {size}")
         return reg.decode_value(data)
 
     def write_register(self, register: int, value: int, size: int = 1) -> None:
+        register, size = _index(register), _size(size)
+        value = checks.integral_in_range("register value", value, 0, (1 << 8 * size) - 1)
         self._bus.write(
             self._address, reg.write_message(register, reg.encode_value(value, 8 * size))
         )
@@ -114,6 +117,9 @@ class VL6180X:
     def change_address(self, new_address: int) -> None:
         """Write I2C_SLAVE__DEVICE_ADDRESS; the chip answers ``new_address`` at once and until
         its chip enable drops or it loses power. Verified by reading the model id there."""
+        # The reference (AN4478) and the I2C spec reserve 0x00-0x07 and 0x78-0x7F; 0x00 is the
+        # general call, which every device on the bus would take as addressed to it.
+        new_address = checks.i2c_address("new_address", new_address)
         value = reg.address_register_value(new_address)
         self.write_register(reg.I2C_SLAVE__DEVICE_ADDRESS, value)
         self._address = new_address
@@ -123,9 +129,9 @@ class VL6180X:
 
     # ---- ranging ----------------------------------------------------------------------
     def range_single_shot(self, timeout_s: float | None = None) -> RangeReading:
+        bound = self._bound(timeout_s)
         if self._continuous:
             raise ProtocolError("continuous ranging is running: stop it before a single shot")
-        bound = self.timeout_s if timeout_s is None else timeout_s
         deadline = self._clock.now() + bound
         self._wait_device_ready(deadline, bound)
         self.write_register(reg.SYSRANGE__START, reg.START_STOP)
@@ -133,6 +139,7 @@ class VL6180X:
 
     def start_continuous(self, period_s: float = 0.1) -> None:
         """Range every ``period_s`` (10 ms steps, 10..2550 ms). No-op if already running."""
+        period_s = checks.finite_in_range("period_s", period_s, 0.01, 2.55, unit="s")
         if self._continuous:
             return
         self.write_register(
@@ -145,19 +152,19 @@ class VL6180X:
     def stop_continuous(self, timeout_s: float | None = None) -> None:
         """Stop continuous ranging (the start bit toggles it off), wait until the measurement
         under way has finished, and clear the interrupts. No-op if not running."""
+        bound = self._bound(timeout_s)
         if not self._continuous:
             return
         self.write_register(reg.SYSRANGE__START, reg.START_STOP)
         self._continuous = False
-        bound = self.timeout_s if timeout_s is None else timeout_s
         self._wait_device_ready(self._clock.now() + bound, bound)
         self.write_register(reg.SYSTEM__INTERRUPT_CLEAR, reg.CLEAR_ALL)
 
     def read_continuous(self, timeout_s: float | None = None) -> RangeReading:
         """The next continuous-mode result, waiting at most ``timeout_s``."""
+        bound = self._bound(timeout_s)
         if not self._continuous:
             raise ProtocolError("continuous ranging is not running")
-        bound = self.timeout_s if timeout_s is None else timeout_s
         return self._wait_sample(self._clock.now() + bound, bound)
 
     def poll(self) -> RangeReading | None:
@@ -167,6 +174,9 @@ class VL6180X:
         return None
 
     # ---- internals --------------------------------------------------------------------
+    def _bound(self, timeout_s: float | None) -> float:
+        return self.timeout_s if timeout_s is None else checks.timeout_s("timeout_s", timeout_s)
+
     def _wait_device_ready(self, deadline: float, bound: float) -> None:
         while True:
             status = self.read_register(reg.RESULT__RANGE_STATUS)
@@ -218,7 +228,9 @@ def bring_up_sensors(
     `I2CNackError` naming 0x29.
     """
     clk: Clock = clock or REAL_CLOCK
-    addresses = [address for _pin, address in sensors]
+    addresses = [checks.i2c_address("new_address", address) for _pin, address in sensors]
+    checks.finite_non_negative("boot_s", boot_s)
+    checks.timeout_s("timeout_s", timeout_s)
     if len(set(addresses)) != len(addresses) or reg.DEFAULT_ADDRESS in addresses[:-1]:
         # 0x29 may be the last one only: any later chip would come up on top of it.
         raise ProtocolError(f"new addresses must be distinct, 0x29 last if at all: {addresses}")
@@ -240,3 +252,13 @@ def bring_up_sensors(
         for sensor in drivers:
             sensor.init()
     return drivers
+
+
+def _index(register: object) -> int:
+    return checks.integral_in_range("register", register, 0, 0xFFFF)
+
+
+def _size(size: object) -> int:
+    if isinstance(size, bool) or not isinstance(size, int) or size not in (1, 2, 4):
+        raise CommandRangeError(f"register size {size!r} is not 1, 2 or 4 bytes")
+    return size
