@@ -37,10 +37,12 @@ from graspio.drivers.errors import CommandRangeError
 __all__ = [
     "I2C_ADDRESS_RANGE",
     "MAX_TIMEOUT_S",
+    "byte_count",
     "finite_in_range",
     "finite_non_negative",
     "finite_positive",
     "i2c_address",
+    "i2c_bus_address",
     "integral_in_range",
     "timeout_s",
     "timeout_s_or_none",
@@ -141,3 +143,14 @@ def i2c_address(name: str, value: object) -> int:
             "general call)"
         )
     return number
+
+
+def i2c_bus_address(value: object) -> int:
+    """Any 7-bit address an I2C bridge can put on the bus (0x00..0x7F: a bridge is a tool,
+    so the reserved ones are the caller's to use; a device's own address uses `i2c_address`)."""
+    return integral_in_range("I2C address", value, 0x00, 0x7F)
+
+
+def byte_count(value: object, high: int) -> int:
+    """How many bytes to read in one transfer: an integer in 1..``high``."""
+    return integral_in_range("byte count", value, 1, high)

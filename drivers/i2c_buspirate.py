@@ -30,6 +30,7 @@ from types import TracebackType
 from typing import TypeVar
 
 import serial
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
     CommandRangeError,
@@ -83,6 +84,9 @@ class BusPirateI2C:
         pullups: bool = True,
         response_timeout_s: float = RESPONSE_TIMEOUT_S,
     ) -> None:
+        speed_khz = checks.integral_in_range("speed_khz", speed_khz, 1, 400)
+        response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
+        checks.integral_in_range("baudrate", baudrate, 1, 12_000_000)
         self._speed_command = bp.speed_command(speed_khz)  # CommandRangeError before any I/O
         self.port_name = port
         self.speed_khz = speed_khz
@@ -119,6 +123,7 @@ class BusPirateI2C:
             self._peripherals = wanted
 
     def write(self, address: int, data: bytes) -> None:
+        address = checks.i2c_bus_address(address)
         request = _write_request(address, bytes(data))
 
         def run() -> None:
@@ -128,6 +133,10 @@ class BusPirateI2C:
             self._transfer(run)
 
     def read(self, address: int, count: int) -> bytes:
+        address, count = (
+            checks.i2c_bus_address(address),
+            checks.byte_count(count, bp.MAX_WRITE_THEN_READ),
+        )
         request = _read_request(address, count)
 
         def run() -> bytes:
@@ -140,6 +149,10 @@ class BusPirateI2C:
             return self._transfer(run)
 
     def write_read(self, address: int, data: bytes, count: int) -> bytes:
+        address, count = (
+            checks.i2c_bus_address(address),
+            checks.byte_count(count, bp.MAX_WRITE_THEN_READ),
+        )
         write, read = _write_request(address, bytes(data)), _read_request(address, count)
 
         def run() -> bytes:

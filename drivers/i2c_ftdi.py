@@ -22,6 +22,7 @@ import importlib
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
+from graspio.drivers import checks
 from graspio.drivers.errors import (
     CommandRangeError,
     DeviceTimeoutError,
@@ -51,6 +52,7 @@ class FtdiI2C:
         chip_enables: Mapping[str, int] | None = None,
         i2c_module: Any = None,
     ) -> None:
+        frequency_hz = checks.finite_in_range("frequency_hz", frequency_hz, 1.0, 3.4e6, unit="Hz")
         if i2c_module is None:
             i2c_module = importlib.import_module("pyftdi.i2c")  # optional dependency, lazily
         self._mod: Any = i2c_module
@@ -97,14 +99,17 @@ class FtdiI2C:
         self._levels = levels
 
     def write(self, address: int, data: bytes) -> None:
+        address = checks.i2c_bus_address(address)
         port = self._port(address)
         self._call(lambda: port.write(bytes(data)), address)
 
     def read(self, address: int, count: int) -> bytes:
+        address, count = checks.i2c_bus_address(address), checks.byte_count(count, 65535)
         port = self._port(address)
         return bytes(self._call(lambda: port.read(count), address))
 
     def write_read(self, address: int, data: bytes, count: int) -> bytes:
+        address, count = checks.i2c_bus_address(address), checks.byte_count(count, 65535)
         port = self._port(address)
         return bytes(self._call(lambda: port.exchange(bytes(data), count), address))
 

@@ -22,6 +22,7 @@ import importlib
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
+from graspio.drivers import checks
 from graspio.drivers.errors import (
     CommandRangeError,
     DeviceNotFoundError,
@@ -73,14 +74,17 @@ class LinuxI2C:
         drive(bool(high))
 
     def write(self, address: int, data: bytes) -> None:
+        address = checks.i2c_bus_address(address)
         self._transfer(address, [self._i2c_msg.write(address, bytes(data))])
 
     def read(self, address: int, count: int) -> bytes:
+        address, count = checks.i2c_bus_address(address), checks.byte_count(count, 8192)
         msg = self._i2c_msg.read(address, count)
         self._transfer(address, [msg])
         return bytes(list(msg))
 
     def write_read(self, address: int, data: bytes, count: int) -> bytes:
+        address, count = checks.i2c_bus_address(address), checks.byte_count(count, 8192)
         msg = self._i2c_msg.read(address, count)
         self._transfer(address, [self._i2c_msg.write(address, bytes(data)), msg])
         return bytes(list(msg))

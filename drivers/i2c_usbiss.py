@@ -31,6 +31,7 @@ from collections.abc import Callable
 from types import TracebackType
 
 import serial
+from graspio.drivers import checks
 from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
     CommandRangeError,
@@ -69,6 +70,8 @@ class UsbIssI2C:
         speed_khz: int = 100,
         response_timeout_s: float = RESPONSE_TIMEOUT_S,
     ) -> None:
+        speed_khz = checks.integral_in_range("speed_khz", speed_khz, 1, 1000)
+        response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
         self._mode = iss.i2c_mode(speed_khz)  # CommandRangeError before any I/O
         self.port_name = port
         self.speed_khz = speed_khz
@@ -101,6 +104,7 @@ class UsbIssI2C:
             self._levels = levels
 
     def write(self, address: int, data: bytes) -> None:
+        address = checks.i2c_bus_address(address)
         data = bytes(data)
         if len(data) > MAX_WRITE:
             raise CommandRangeError(f"the USB-ISS writes at most {MAX_WRITE} bytes at once")
@@ -116,9 +120,17 @@ class UsbIssI2C:
                 self._raise_nack(address, data)
 
     def read(self, address: int, count: int) -> bytes:
+        address, count = (
+            checks.i2c_bus_address(address),
+            checks.byte_count(count, iss.DIRECT_MAX_READ),
+        )
         return self.write_read(address, b"", count) if count else self._probe_only(address)
 
     def write_read(self, address: int, data: bytes, count: int) -> bytes:
+        address, count = (
+            checks.i2c_bus_address(address),
+            checks.byte_count(count, iss.DIRECT_MAX_READ),
+        )
         data = bytes(data)
         if len(data) > MAX_WRITE:
             raise CommandRangeError(f"the USB-ISS writes at most {MAX_WRITE} bytes at once")
