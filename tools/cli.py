@@ -115,8 +115,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _sigterm_interrupts():
             return _run(head, command, rest)
     except KeyboardInterrupt:
-        print(f"graspio {command or ''}: interrupted".replace("  ", " "), file=sys.stderr)
-        return 0 if command == "emulate" else EXIT_INTERRUPTED
+        return _interrupted(command)
+    except Exception as err:
+        # A cleanup that fails while an interrupt unwinds (a driver resetting a buffer the
+        # interrupted frame still views) raises its own error with the interrupt as context:
+        # it is still the interrupt that ended the command.
+        if not _caused_by_interrupt(err):
+            raise
+        _log.debug("while interrupted: %r", err)
+        return _interrupted(command)
     except BrokenPipeError:
         # The reader went away (`| head`): say nothing more, and keep the interpreter's last
         # flush of stdout from raising again on the closed pipe.
@@ -124,6 +131,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)
         return EXIT_BROKEN_PIPE
+
+
+def _interrupted(command: str | None) -> int:
+    print(f"graspio{' ' + command if command else ''}: interrupted", file=sys.stderr)
+    return 0 if command == "emulate" else EXIT_INTERRUPTED
+
+
+def _caused_by_interrupt(err: BaseException) -> bool:
+    seen: set[int] = set()
+    link: BaseException | None = err
+    while link is not None and id(link) not in seen:
+        if isinstance(link, KeyboardInterrupt):
+            return True
+        seen.add(id(link))
+        link = link.__context__
+    return False
 
 
 def _run(head: list[str], command: str | None, rest: list[str]) -> int:

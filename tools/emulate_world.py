@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
+from graspio.tools import options
 from graspio.tools.console import stop_on_signals
 
 log = logging.getLogger("graspio.emulate")
@@ -79,7 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="device durations as on the device (reference) or scaled down (fast)",
     )
     parser.add_argument(
-        "--seed", type=int, metavar="N", help="noise seed for every device (default: the scene's)"
+        "--seed",
+        type=options.integer,
+        metavar="N",
+        help="noise seed for every device (default: the scene's)",
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log more to standard error")
     return parser
