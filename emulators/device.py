@@ -5,11 +5,20 @@ A host (pty daemon, in-process serial port) owns the time source and calls, in o
 client wrote, and ``read_output(now)`` for the bytes due by then. ``next_event_s()`` says when
 the device next has something to do on its own (output falling due, a stream sample), so a host
 can sleep until then instead of polling; ``None`` means "only when bytes arrive".
+
+Every serial emulator bounds what it holds, as a UART's FIFO and the driver buffer in front of it
+do: `InputFifo` holds at most ``capacity`` bytes the firmware has not taken yet, `OutputQueue`
+at most ``capacity`` bytes not yet collected by the host. Past a bound the bytes are dropped and
+counted (a receive overrun, a full transmit buffer), never queued, so a client that writes faster
+than the line cannot grow the daemon's memory or push its replies seconds into the future.
+`BufferStats` reports both sides the same way for every device.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
+from dataclasses import dataclass
 from typing import Protocol
 
 
@@ -31,27 +40,160 @@ class ByteDevice(Protocol):
         ...
 
 
-class OutputQueue:
-    """Bytes a device has produced, each chunk released at its own time."""
+@dataclass(frozen=True, slots=True)
+class BufferStats:
+    """What a device holds on each side of its line, against its bounds (bytes)."""
 
-    def __init__(self) -> None:
+    input_bytes: int
+    input_capacity: int
+    input_dropped: int
+    output_bytes: int
+    output_capacity: int
+    output_dropped: int
+
+
+class BoundedDevice(Protocol):
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        """Bytes held and dropped so far, on each side, at ``now_s``."""
+        ...
+
+
+class InputFifo:
+    """A receive path that holds at most ``capacity`` bytes the firmware has not taken yet.
+
+    Bytes written at ``now_s`` cross the line one after another, ``byte_s`` each (0: a link with
+    no line rate, such as USB CDC), from when the line is next free. An admitted chunk is held
+    until its last byte has crossed, or later if the firmware says it is busy (`hold_until`);
+    a chunk is never released at the instant it was admitted, so even a link with no line rate
+    takes at most ``capacity`` bytes at one instant. What does not fit is dropped and counted in
+    ``dropped_bytes``, as a UART overrun loses it. Holding whole chunks overstates the fill by
+    at most one chunk, which errs towards dropping, never towards growing.
+    """
+
+    def __init__(self, capacity: int, byte_s: float = 0.0) -> None:
+        if capacity < 1:
+            raise ValueError(f"FIFO capacity {capacity} must be at least one byte")
+        if not (math.isfinite(byte_s) and byte_s >= 0):
+            raise ValueError(f"byte time {byte_s} must be finite and >= 0")
+        self.capacity = capacity
+        self.byte_s = byte_s
+        self.dropped_bytes = 0
+        self._runs: deque[list[float]] = deque()  # [admitted_s, until_s, count]
+        self._held = 0
+        self._line_free_s = -math.inf
+
+    def held(self, now_s: float) -> int:
+        """Bytes admitted and not yet taken at ``now_s``."""
+        runs = self._runs
+        while runs and runs[0][1] <= now_s and runs[0][0] < now_s:
+            self._held -= int(runs.popleft()[2])
+        return self._held
+
+    def admit(self, data: bytes, now_s: float) -> tuple[bytes, float]:
+        """The bytes of ``data`` there is room for at ``now_s`` (a prefix: the rest are dropped
+        and counted) and when the first of them starts to cross the line (s): byte ``k`` of them
+        has crossed at that time + (k + 1) x ``byte_s``."""
+        room = self.capacity - self.held(now_s)
+        taken = data[: max(room, 0)]
+        self.dropped_bytes += len(data) - len(taken)
+        start_s = max(self._line_free_s, now_s)
+        if taken:
+            self._line_free_s = start_s + len(taken) * self.byte_s
+            self._runs.append([now_s, self._line_free_s, len(taken)])
+            self._held += len(taken)
+        return taken, start_s
+
+    def hold_until(self, until_s: float) -> None:
+        """The firmware takes the last admitted chunk no earlier than ``until_s`` (it is busy)."""
+        if self._runs:
+            self._runs[-1][1] = max(self._runs[-1][1], until_s)
+
+    def line_free_s(self) -> float:
+        """When the last admitted byte has crossed the line."""
+        return self._line_free_s
+
+    def clear(self) -> None:
+        """Power lost: what the FIFO held is gone (the drop count is kept)."""
+        self._runs.clear()
+        self._held = 0
+
+
+class ReceiveRing:
+    """A firmware's own receive ring buffer, taken one byte at a time: each byte waits with the
+    time it has crossed the line (``byte_s`` each, from ``now_s``) until the firmware takes it;
+    a byte that finds ``capacity`` waiting is lost and counted in ``dropped_bytes``."""
+
+    def __init__(self, capacity: int, byte_s: float) -> None:
+        if capacity < 1:
+            raise ValueError(f"ring capacity {capacity} must be at least one byte")
+        self.capacity = capacity
+        self.byte_s = byte_s
+        self.dropped_bytes = 0
+        self._bytes: deque[tuple[float, int]] = deque()
+
+    def push(self, data: bytes, now_s: float) -> None:
+        room = self.capacity - len(self._bytes)
+        taken = data[: max(room, 0)]  # once full it stays full for the rest of this write
+        self.dropped_bytes += len(data) - len(taken)
+        byte_s = self.byte_s
+        self._bytes.extend((now_s + (k + 1) * byte_s, b) for k, b in enumerate(taken))
+
+    def peek(self) -> tuple[float, int]:
+        """(time it has arrived, byte) of the oldest waiting byte."""
+        return self._bytes[0]
+
+    def pop(self) -> tuple[float, int]:
+        return self._bytes.popleft()
+
+    def clear(self) -> None:
+        self._bytes.clear()
+
+    def __len__(self) -> int:
+        return len(self._bytes)
+
+
+DEFAULT_OUTPUT_CAPACITY = 4096
+
+
+class OutputQueue:
+    """Bytes a device has produced, each chunk released at its own time; at most ``capacity``
+    bytes held until the host collects them. A chunk that does not fit is dropped whole and
+    counted in ``dropped_bytes`` (the firmware's transmit buffer was full)."""
+
+    def __init__(self, capacity: int = DEFAULT_OUTPUT_CAPACITY) -> None:
+        if capacity < 1:
+            raise ValueError(f"output capacity {capacity} must be at least one byte")
+        self.capacity = capacity
+        self.dropped_bytes = 0
+        self.held_bytes = 0
         self._chunks: deque[tuple[float, bytes]] = deque()
 
-    def put(self, ready_s: float, data: bytes) -> None:
+    def put(self, ready_s: float, data: bytes) -> bool:
+        """Queue ``data`` for ``ready_s``; False if it was dropped for want of room."""
+        if self.held_bytes + len(data) > self.capacity:
+            self.dropped_bytes += len(data)
+            return False
         self._chunks.append((ready_s, data))
+        self.held_bytes += len(data)
+        return True
 
     def pop_due(self, now_s: float) -> bytes:
         out = bytearray()
         chunks = self._chunks
         while chunks and chunks[0][0] <= now_s:
             out += chunks.popleft()[1]
+        self.held_bytes -= len(out)
         return bytes(out)
 
     def next_ready_s(self) -> float | None:
         return self._chunks[0][0] if self._chunks else None
 
+    def last_ready_s(self) -> float | None:
+        return self._chunks[-1][0] if self._chunks else None
+
     def clear(self) -> None:
         self._chunks.clear()
+        self.held_bytes = 0
 
     def __len__(self) -> int:
         return len(self._chunks)

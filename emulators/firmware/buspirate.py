@@ -19,6 +19,12 @@ firmware's ``binI2C`` (specs reference §2.4):
   command), START and STOP one each. Replies are released when their bytes have crossed the line;
   the chips see every bus event at the time it happens on the bus. ``timing="fast"`` divides all
   of these by 10. Speed after I2C entry: 100 kHz until 0x6x (assumed; the driver always sets it).
+- Bounds: the receive path holds at most `INPUT_CAPACITY` bytes the firmware has not taken (a
+  chunk is held until the firmware is done with it); the transmit side at most
+  `OUTPUT_CAPACITY` bytes not yet collected. Past them bytes are dropped and counted
+  (`buffer_stats`), as the FT232's buffers overrun, so a client writing faster than the baud
+  meets a full FIFO, not a queue seconds long. Both fit the largest legitimate exchange: a 0x08
+  of 5 + 4096 bytes and its 1 + 4096-byte answer (4096 is the firmware's own buffer, §2.4).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-from graspio.emulators.device import OutputQueue
+from graspio.emulators.device import BufferStats, InputFifo, OutputQueue
 from graspio.emulators.i2c_bus import EmulatedI2CBus
 from graspio.emulators.timing import select_profile
 from graspio.protocols import buspirate as bp
@@ -36,6 +42,10 @@ BANNER = b"Bus Pirate v3.5 (graspio emulator)\r\nFirmware v6.1 r1676  Bootloader
 _PROMPT = b"\r\nHiZ>"
 _BITS_PER_UART_BYTE = 10
 _AUX_BIT, _CS_BIT = 0x10, 0x08  # in the BBIO pin byte: 1|POWER|PULLUP|AUX|CS|MISO|CLK|MOSI
+INPUT_CAPACITY = 4608
+"""Receive bound (bytes): a 0x08 with 4096 write bytes (5 + 4096) and room to spare."""
+OUTPUT_CAPACITY = 4608
+"""Transmit bound (bytes): a 0x08 answer of 1 + 4096 bytes and room to spare."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,9 +92,10 @@ class BusPirateBridge:
         self.timing = timing_profile(timing)
         for pin in PINS:
             bus.add_pin(pin, True)
-        self._out = OutputQueue()
-        self._rx_free = start_s  # when the UART's receive side is next idle
+        self._out = OutputQueue(OUTPUT_CAPACITY)
+        self._rx = InputFifo(INPUT_CAPACITY, self.timing.uart_byte_s)
         self._tx_free = start_s
+        self._start_s = start_s
         self._t = start_s  # the firmware's own time: it is busy until then
         self.mode = Mode.TERMINAL
         self._zeros = 0
@@ -106,17 +117,29 @@ class BusPirateBridge:
         self.bus.advance_to(max(now_s, self._t))
 
     def receive(self, data: bytes, now_s: float) -> None:
+        taken, start_s = self._rx.admit(data, max(now_s, self._start_s))
         byte_s = self.timing.uart_byte_s
-        for byte in data:
-            self._rx_free = max(self._rx_free, now_s) + byte_s
-            self._t = max(self._t, self._rx_free)
+        for k, byte in enumerate(taken):
+            self._t = max(self._t, start_s + (k + 1) * byte_s)
             self._byte(byte)
+        self._rx.hold_until(self._t)  # bytes wait while the firmware is busy with earlier ones
 
     def read_output(self, now_s: float) -> bytes:
         return self._out.pop_due(now_s)
 
     def next_event_s(self) -> float | None:
         return self._out.next_ready_s()
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, out = self._rx, self._out
+        return BufferStats(
+            rx.held(now_s),
+            rx.capacity,
+            rx.dropped_bytes,
+            out.held_bytes,
+            out.capacity,
+            out.dropped_bytes,
+        )
 
     # -- the firmware --------------------------------------------------------------------------
     def _reply(self, data: bytes) -> None:

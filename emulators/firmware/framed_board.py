@@ -28,6 +28,12 @@
   (not sampled, no SEQ used) and the next cycle that goes out is preceded by ERROR 2 "stream rate
   not kept" with detail = cycles skipped (saturating at 65535). Without wire timing frames leave
   when ready and nothing is skipped.
+- Bounds: the receive path holds at most `INPUT_CAPACITY` bytes the board has not taken (a
+  chunk is held until it has crossed the line and its commands have run; without wire timing at
+  most that many at one instant), the transmit buffer at most `OUTPUT_CAPACITY` bytes not yet on
+  the line. Past them bytes are dropped and counted (`buffer_stats`); a frame that does not fit
+  is not sent and uses no SEQ. Both are four of the largest frames (`MAX_FRAME_BYTES`, §1), so
+  no legitimate exchange comes near them.
 - `brown_out` resets the board (stream off, defaults, SEQ 0, a frame mid-line cut short, commands
   ignored for `BoardTiming.boot_s`), then it sends ERROR 4; `inject_error` sends any ERROR frame.
 """
@@ -37,21 +43,32 @@ from __future__ import annotations
 import math
 import struct
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
+from graspio.emulators.device import BufferStats, InputFifo
+from graspio.emulators.firmware.framed_line import OUTPUT_CAPACITY, Line
 from graspio.emulators.timing import FAST_FACTOR, select_profile
 from graspio.protocols.framed_messages import Ack, AckStatus, BoardError, ErrorReport, Info
 from graspio.protocols.framed_messages import MessageType as Mt
 from graspio.protocols.framed_stream import (
+    MAX_FRAME_BYTES,
     OVERHEAD_BYTES,
     FrameDecoder,
-    encode_frame,
     length_allowed,
 )
 
 DEFAULT_BAUD = 921600
 BITS_PER_BYTE = 10  # 8N1
 IDLE_ABANDON_S = 0.005
+INPUT_CAPACITY = 4 * MAX_FRAME_BYTES
+__all__ = [  # Line is re-exported: tests and boards name it here
+    "INPUT_CAPACITY",
+    "OUTPUT_CAPACITY",
+    "BoardSettings",
+    "BoardTiming",
+    "FramedBoard",
+    "Line",
+]
 _COMMANDS = frozenset({Mt.PING, Mt.GET_INFO, Mt.START_STREAM, Mt.STOP_STREAM, Mt.SET_CONFIG})
 
 
@@ -94,83 +111,6 @@ class BoardSettings:
     firmware: tuple[int, int, int] = (1, 0, 0)
 
 
-@dataclass(slots=True)
-class _Chunk:
-    earliest_s: float
-    type: int
-    payload: bytes
-    stream: bool
-    seq: int = 0
-    start_s: float = 0.0
-    done_s: float = 0.0
-    data: bytes = field(default=b"")
-
-
-class Line:
-    """The board's UART: frames in order, each started when the line is free, SEQ given at
-    queueing and handed back by `withdraw_stream` for frames that never started."""
-
-    def __init__(self, byte_s: float) -> None:
-        self.byte_s = byte_s
-        self._chunks: deque[_Chunk] = deque()
-        self._free_s = float("-inf")  # when the last queued frame's last byte is out
-        self._sent_free_s = float("-inf")  # the same for frames already delivered
-        self.next_seq = 0
-
-    def send(self, earliest_s: float, type_: int, payload: bytes, stream: bool = False) -> None:
-        self._schedule(_Chunk(earliest_s, type_, payload, stream))
-
-    def _schedule(self, chunk: _Chunk) -> None:
-        chunk.seq, self.next_seq = self.next_seq, (self.next_seq + 1) & 0xFFFF
-        chunk.data = encode_frame(chunk.type, chunk.seq, chunk.payload)
-        chunk.start_s = max(chunk.earliest_s, self._free_s)
-        chunk.done_s = self._free_s = chunk.start_s + len(chunk.data) * self.byte_s
-        self._chunks.append(chunk)
-
-    def waiting_s(self, t_s: float) -> float:
-        """How long from ``t_s`` the line stays busy with what is queued."""
-        return max(self._free_s - t_s, 0.0)
-
-    def withdraw_stream(self, t_s: float) -> None:
-        """Drop the stream frames that have not started by ``t_s``; what else waits keeps its
-        place and takes the SEQ numbers from the first frame that had not started."""
-        started = [c for c in self._chunks if c.start_s <= t_s]
-        pending = list(self._chunks)[len(started) :]
-        if not any(c.stream for c in pending):
-            return
-        self._chunks = deque(started)
-        self._free_s = started[-1].done_s if started else self._sent_free_s
-        self.next_seq = pending[0].seq
-        for chunk in pending:
-            if not chunk.stream:
-                self._schedule(chunk)
-
-    def cut(self, t_s: float) -> None:
-        """Power lost at ``t_s``: the frame on the wire stops short, the rest never leaves."""
-        kept: deque[_Chunk] = deque()
-        for chunk in self._chunks:
-            if chunk.done_s <= t_s:
-                kept.append(chunk)
-            elif chunk.start_s < t_s:
-                sent = int((t_s - chunk.start_s) / self.byte_s) if self.byte_s else 0
-                chunk.data, chunk.done_s = chunk.data[:sent], t_s
-                kept.append(chunk)
-        self._chunks = kept
-        self._free_s = max(t_s, self._sent_free_s)
-        self.next_seq = 0
-
-    def pop_due(self, now_s: float) -> bytes:
-        out = bytearray()
-        while self._chunks and self._chunks[0].done_s <= now_s:
-            chunk = self._chunks.popleft()
-            self._sent_free_s = chunk.done_s
-            out += chunk.data
-        return bytes(out)
-
-    def next_done_s(self) -> float | None:
-        return self._chunks[0].done_s if self._chunks else None
-
-
 Reading = tuple[float, int, bytes]
 """A frame a cycle produces: (delay after the cycle's start in s, TYPE, payload)."""
 
@@ -195,6 +135,7 @@ class FramedBoard:
         self._start_s = start_s
         self._byte_s = BITS_PER_BYTE / settings.baud if settings.wire_timing else 0.0
         self._line = Line(self._byte_s)
+        self._input = InputFifo(INPUT_CAPACITY, self._byte_s)
         self.receiver = FrameDecoder(check_lengths=False)
         self._last_rx_s = float("-inf")
         self._commands: deque[tuple[float, int, bytes]] = deque()
@@ -257,15 +198,31 @@ class FramedBoard:
         self.advance_to(now_s)
         if self._boot_until_s is not None or not data:
             return  # a board in reset hears nothing
+        data, start_s = self._input.admit(data, now_s)
+        if not data:
+            return
         self._last_rx_s = now_s
         crossed = 0
         for frame in self.receiver.feed(data):
             crossed += OVERHEAD_BYTES + len(frame.payload)
-            self._queue_command(now_s + crossed * self._byte_s, frame.type, frame.payload)
+            self._queue_command(start_s + crossed * self._byte_s, frame.type, frame.payload)
+        if self._commands:
+            self._input.hold_until(self._commands[-1][0])  # taken when its commands run
 
     def read_output(self, now_s: float) -> bytes:
         self.advance_to(now_s)
         return self._line.pop_due(now_s)
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, line = self._input, self._line
+        return BufferStats(
+            rx.held(now_s),
+            rx.capacity,
+            rx.dropped_bytes,
+            line.backlog_bytes(now_s),
+            line.capacity,
+            line.dropped_bytes,
+        )
 
     def next_event_s(self) -> float | None:
         internal = self._next_internal()
@@ -279,6 +236,7 @@ class FramedBoard:
         self.advance_to(now_s)
         self._line.cut(now_s)
         self.receiver.reset()
+        self._input.clear()
         self._commands.clear()
         self._stop()
         self.reset_config()

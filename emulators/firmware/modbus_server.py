@@ -12,6 +12,12 @@ illegal function, 02 illegal data address, 03 illegal data value.
 Slaves signal 02 and 03 by raising `IllegalAddressError` / `IllegalValueError`; the server turns
 them into a reply or silence. With wire timing on, a reply is released when the request could
 have crossed the line and the reply's own bytes have too (10 bits a byte); otherwise at once.
+
+Bounds: the line's receive path holds at most `INPUT_CAPACITY` bytes not yet crossed (without
+wire timing: at most that many at one instant), the reply side at most `OUTPUT_CAPACITY` bytes
+not yet collected; past them bytes are dropped and counted (`buffer_stats`). Both are four
+maximal RTU frames (256 bytes, Modbus over Serial Line §2.5.1): a master waits for each reply,
+so a line never legitimately holds more.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from collections import deque
 from collections.abc import Mapping
 from typing import ClassVar, Generic, Protocol, TypeVar
 
-from graspio.emulators.device import OutputQueue, WireTiming
+from graspio.emulators.device import BufferStats, InputFifo, OutputQueue, WireTiming
 from graspio.protocols.crc import crc16_modbus_bytes
 from graspio.protocols.errors import ProtocolError
 from graspio.protocols.modbus_pdu import (
@@ -54,6 +60,8 @@ from graspio.protocols.modbus_rtu import (
 BROADCAST_ID = 0
 BITS_PER_BYTE = 10  # 8N1: start, 8 data, stop
 MIN_IDLE_TIMEOUT_S = 0.002
+INPUT_CAPACITY = 4 * MAX_ADU_BYTES
+OUTPUT_CAPACITY = 4 * MAX_ADU_BYTES
 
 
 class ModbusServerError(ProtocolError):
@@ -140,7 +148,8 @@ class ModbusRtuServer(Generic[SlaveT]):
         self.idle_timeout_s = (
             max(3.5 * byte_s, MIN_IDLE_TIMEOUT_S) if idle_timeout_s is None else idle_timeout_s
         )
-        self._output = OutputQueue()
+        self._output = OutputQueue(OUTPUT_CAPACITY)
+        self._input = InputFifo(INPUT_CAPACITY, byte_s if wire_timing else 0.0)
         # Recent received bytes with the arrival time of each chunk, by stream position, so a
         # frame's first byte can be dated however the host split the stream.
         self._rx_base = 0  # stream position of _rx_bytes[0]
@@ -168,6 +177,7 @@ class ModbusRtuServer(Generic[SlaveT]):
         if self._decoder.buffered and now_s - self._last_rx_s > self.idle_timeout_s:
             self._decoder.reset()
             self._rx_cursor = self._rx_base + len(self._rx_bytes)
+        data, _ = self._input.admit(data, now_s)
         if not data:
             return
         self._last_rx_s = now_s
@@ -184,6 +194,17 @@ class ModbusRtuServer(Generic[SlaveT]):
 
     def next_event_s(self) -> float | None:
         return self._output.next_ready_s()
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, out = self._input, self._output
+        return BufferStats(
+            rx.held(now_s),
+            rx.capacity,
+            rx.dropped_bytes,
+            out.held_bytes,
+            out.capacity,
+            out.dropped_bytes,
+        )
 
     # -- serving -------------------------------------------------------------------------------
 

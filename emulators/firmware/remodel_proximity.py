@@ -38,11 +38,10 @@ The ``fast`` profile divides every PIC duration by 10 and runs the chips' ``fast
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass, replace
 
-from graspio.emulators.device import OutputQueue
+from graspio.emulators.device import BufferStats, OutputQueue, ReceiveRing
 from graspio.emulators.firmware.vl6180x import VL6180XChip
 from graspio.emulators.i2c_bus import EmulatedI2CBus
 from graspio.emulators.range_plant import NoTargetPlant, RangePlant
@@ -78,6 +77,9 @@ SETUP_WRITES: tuple[tuple[int, int], ...] = (
 )
 """VL6180X_SetupRegisters, in the source's order."""
 RX_BUFFER_BYTES = 8
+OUTPUT_CAPACITY = 1024
+"""Replies waiting for the host (bytes): the firmware answers one poll at a time, so at most
+one reply is on the line; the rest is what the host has not collected."""
 _INTERRUPT_NEW_SAMPLE_BIT = 0x04  # the source tests bit 2, not the field == 4
 
 
@@ -181,11 +183,10 @@ class RemodelProximityFirmware:
         self.hung = False
         self.hang_reason = ""
         self.polls_answered = 0
-        self.rx_overruns = 0
         self._t = start_s
         self._now = start_s
-        self._rx: deque[tuple[float, int]] = deque()
-        self._out = OutputQueue()
+        self._rx = ReceiveRing(RX_BUFFER_BYTES, self.timing.byte_s)
+        self._out = OutputQueue(OUTPUT_CAPACITY)
         self._line_free_s = start_s
         self._waiting_rx = False
         self._program: _Program = self._main()
@@ -196,9 +197,9 @@ class RemodelProximityFirmware:
         self._now = max(self._now, now_s)
         while not self.hung:
             if self._waiting_rx:
-                if not self._rx or self._rx[0][0] > now_s:
+                if not self._rx or self._rx.peek()[0] > now_s:
                     break
-                arrived_s, byte = self._rx.popleft()
+                arrived_s, byte = self._rx.pop()
                 self._t = max(self._t, arrived_s)
                 self._step(byte)
             elif self._t <= now_s:
@@ -208,11 +209,18 @@ class RemodelProximityFirmware:
 
     def receive(self, data: bytes, now_s: float) -> None:
         self.advance_to(now_s)
-        for k, byte in enumerate(data):
-            if len(self._rx) >= RX_BUFFER_BYTES:
-                self.rx_overruns += 1
-                continue
-            self._rx.append((now_s + (k + 1) * self.timing.byte_s, byte))
+        self._rx.push(data, now_s)
+
+    @property
+    def rx_overruns(self) -> int:
+        """Bytes lost to a full receive buffer."""
+        return self._rx.dropped_bytes
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, out = self._rx, self._out
+        return BufferStats(
+            len(rx), rx.capacity, rx.dropped_bytes, out.held_bytes, out.capacity, out.dropped_bytes
+        )
 
     def read_output(self, now_s: float) -> bytes:
         self.advance_to(now_s)
@@ -227,7 +235,7 @@ class RemodelProximityFirmware:
             if not self._waiting_rx:
                 times.append(self._t)
             elif self._rx:
-                times.append(max(self._rx[0][0], self._t))
+                times.append(max(self._rx.peek()[0], self._t))
         return min(times) if times else None
 
     # -- fault injection -------------------------------------------------------------------------

@@ -21,10 +21,9 @@ The plant is sampled once per frame, when the first conversion starts.
 from __future__ import annotations
 
 import random
-from collections import deque
 from dataclasses import dataclass, replace
 
-from graspio.emulators.device import OutputQueue
+from graspio.emulators.device import BufferStats, OutputQueue, ReceiveRing
 from graspio.emulators.remodel_plants import NoContactTaxelPlant, TaxelPlant
 from graspio.protocols.remodel import (
     BAUD,
@@ -50,6 +49,9 @@ __all__ = [
 ]
 
 RX_BUFFER_BYTES = 8
+OUTPUT_CAPACITY = 1024
+"""Replies waiting for the host (bytes): the firmware answers one poll at a time, so at most
+one reply is on the line; the rest is what the host has not collected."""
 """The MCC EUSART driver's receive ring buffer."""
 
 
@@ -100,12 +102,11 @@ class RemodelTactileFirmware:
         self.noise_counts = noise_counts
         self.answer_any_byte = answer_any_byte
         self._rng = random.Random(seed)
-        self._rx: deque[tuple[float, int]] = deque()  # (time the byte has arrived, byte)
+        self._rx = ReceiveRing(RX_BUFFER_BYTES, self.timing.byte_s)
         self._busy_until = start_s
         self._now = start_s
-        self._out = OutputQueue()
+        self._out = OutputQueue(OUTPUT_CAPACITY)
         self.frames_sent = 0
-        self.rx_overruns = 0
 
     # -- the sensor model ------------------------------------------------------------------------
 
@@ -128,23 +129,28 @@ class RemodelTactileFirmware:
 
     def advance_to(self, now_s: float) -> None:
         while self._rx:
-            arrived_s, byte = self._rx[0]
+            arrived_s, byte = self._rx.peek()
             start_s = max(arrived_s, self._busy_until)
             if start_s > now_s:
                 break
-            self._rx.popleft()
+            self._rx.pop()
             self._serve(byte, start_s)
         self._now = max(self._now, now_s)
 
     def receive(self, data: bytes, now_s: float) -> None:
         self.advance_to(now_s)
-        byte_s = self.timing.byte_s
-        for k, byte in enumerate(data):
-            arrived_s = now_s + (k + 1) * byte_s
-            if len(self._rx) >= RX_BUFFER_BYTES:
-                self.rx_overruns += 1
-                continue
-            self._rx.append((arrived_s, byte))
+        self._rx.push(data, now_s)
+
+    @property
+    def rx_overruns(self) -> int:
+        """Bytes lost to a full receive buffer."""
+        return self._rx.dropped_bytes
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, out = self._rx, self._out
+        return BufferStats(
+            len(rx), rx.capacity, rx.dropped_bytes, out.held_bytes, out.capacity, out.dropped_bytes
+        )
 
     def read_output(self, now_s: float) -> bytes:
         self.advance_to(now_s)
@@ -156,7 +162,7 @@ class RemodelTactileFirmware:
         if ready is not None:
             times.append(ready)
         if self._rx:
-            times.append(max(self._rx[0][0], self._busy_until))
+            times.append(max(self._rx.peek()[0], self._busy_until))
         return min(times) if times else None
 
     # -- the main loop ---------------------------------------------------------------------------

@@ -23,13 +23,19 @@ sources are silent, each marked so a measurement can replace it:
   before it runs, half before its answer is released: one full-speed frame, assumed) plus its
   I2C time, 9 clock periods a byte at the mode's speed and one each for START, RESTART and STOP.
   ``timing="fast"`` divides these by 10 (not the gap).
+- Bounds (assumed: the module's buffer sizes are not published): the receive path takes at
+  most `INPUT_CAPACITY` bytes at one instant and holds them while the module is busy; a command
+  still incomplete past `COMMAND_CAPACITY` bytes (only an I2C_DIRECT without STOP can be) is
+  dropped with ``00 02`` (the documented buffer-overflow error) and the rest ignored until the
+  next gap; answers wait in at most `OUTPUT_CAPACITY` bytes. Dropped bytes are counted
+  (`buffer_stats`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from graspio.emulators.device import OutputQueue
+from graspio.emulators.device import BufferStats, InputFifo, OutputQueue
 from graspio.emulators.i2c_bus import EmulatedI2CBus
 from graspio.emulators.timing import select_profile
 from graspio.protocols import usb_iss as iss
@@ -38,6 +44,12 @@ from graspio.protocols.errors import CommandRangeError, FrameError
 PINS = ("IO1", "IO2")
 _FLOAT = 0xFF
 _OUTPUTS = (iss.IOType.OUTPUT_LOW, iss.IOType.OUTPUT_HIGH)
+INPUT_CAPACITY = 1024
+"""Receive bound (bytes): 16 full-speed USB packets of 64 bytes."""
+COMMAND_CAPACITY = 256
+"""The longest partial command kept: the longest fixed command is 5 + 60 bytes."""
+OUTPUT_CAPACITY = 1024
+"""Transmit bound (bytes): the longest answer is 64 bytes."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,7 +89,8 @@ class UsbIssBridge:
         self.firmware = firmware
         for pin in PINS:
             bus.add_pin(pin, True)
-        self._out = OutputQueue()
+        self._out = OutputQueue(OUTPUT_CAPACITY)
+        self._input = InputFifo(INPUT_CAPACITY)
         self._t = start_s
         self._rx = bytearray()
         self._last_rx_s = start_s
@@ -122,10 +135,28 @@ class UsbIssBridge:
         self._last_rx_s = now_s
         if self._discarding:
             return
+        data, _ = self._input.admit(data, now_s)
         self._rx += data
         while self._rx and not self._discarding:
             if not self._frame(now_s):
                 break
+        if len(self._rx) > COMMAND_CAPACITY:
+            self._input.dropped_bytes += len(self._rx)
+            self._rx.clear()
+            self._discarding = True
+            self._reply(now_s, bytes((iss.NACK, iss.DirectError.BUFFER_OVERFLOW)))
+        self._input.hold_until(self._t)
+
+    def buffer_stats(self, now_s: float) -> BufferStats:
+        rx, out = self._input, self._out
+        return BufferStats(
+            rx.held(now_s) + len(self._rx),
+            rx.capacity + COMMAND_CAPACITY,
+            rx.dropped_bytes,
+            out.held_bytes,
+            out.capacity,
+            out.dropped_bytes,
+        )
 
     def read_output(self, now_s: float) -> bytes:
         return self._out.pop_due(now_s)
@@ -174,8 +205,11 @@ class UsbIssBridge:
         reply = self._execute(command)
         if reply:
             self.commands += 1
-            ready = self._t + self.timing.turnaround_s * self.timing.scale / 2
-            self._out.put(ready, reply)
+            self._reply(now_s, reply)
+
+    def _reply(self, now_s: float, reply: bytes) -> None:
+        self._t = max(self._t, now_s)
+        self._out.put(self._t + self.timing.turnaround_s * self.timing.scale / 2, reply)
 
     # -- commands ------------------------------------------------------------------------------
     def _execute(self, command: bytes) -> bytes:

@@ -313,7 +313,9 @@ def test_graspio_urls_build_bridges_from_a_query() -> None:
     register_factory("usb-iss", lambda q: bridge_from_query("usb-iss", q))
     try:
         query = "vl6180x=0x30&vl6180x=0x31,ce=AUX&timing=fast&target_mm=50&reflectivity=0.9"
-        with serial.serial_for_url(f"graspio://buspirate?{query}", timeout=0.2) as port:
+        with serial.serial_for_url(
+            f"graspio://buspirate?{query}", timeout=0.2, baudrate=115200
+        ) as port:
             port.write(bytes(20) + h("02"))
             assert port.read(9) == b"BBIO1I2C1"
             port.write(h("08 00 03 00 00 60 00 00 08 00 01 00 01 61"))  # 0x30: model id
