@@ -62,12 +62,12 @@ class InputFifo:
     """A receive path that holds at most ``capacity`` bytes the firmware has not taken yet.
 
     Bytes written at ``now_s`` cross the line one after another, ``byte_s`` each (0: a link with
-    no line rate, such as USB CDC), from when the line is next free. An admitted chunk is held
-    until its last byte has crossed, or later if the firmware says it is busy (`hold_until`);
-    a chunk is never released at the instant it was admitted, so even a link with no line rate
-    takes at most ``capacity`` bytes at one instant. What does not fit is dropped and counted in
-    ``dropped_bytes``, as a UART overrun loses it. Holding whole chunks overstates the fill by
-    at most one chunk, which errs towards dropping, never towards growing.
+    no line rate, such as USB CDC), from when the line is next free, and each is taken when it
+    has crossed. A firmware that is busy says so with `hold_until`: then the whole chunk stays
+    held until then (overstating the fill by at most one chunk, which errs towards dropping,
+    never towards growing). Nothing is taken at the instant it was admitted, so even a link with
+    no line rate takes at most ``capacity`` bytes at one instant. What does not fit is dropped
+    and counted in ``dropped_bytes``, as a UART overrun loses it.
     """
 
     def __init__(self, capacity: int, byte_s: float = 0.0) -> None:
@@ -78,16 +78,22 @@ class InputFifo:
         self.capacity = capacity
         self.byte_s = byte_s
         self.dropped_bytes = 0
-        self._runs: deque[list[float]] = deque()  # [admitted_s, until_s, count]
+        # [admitted_s, start_s, until_s, count, busy]: bytes taken one a byte time from start_s,
+        # or (busy) all at until_s
+        self._runs: deque[list[float]] = deque()
         self._held = 0
         self._line_free_s = -math.inf
 
     def held(self, now_s: float) -> int:
         """Bytes admitted and not yet taken at ``now_s``."""
         runs = self._runs
-        while runs and runs[0][1] <= now_s and runs[0][0] < now_s:
-            self._held -= int(runs.popleft()[2])
-        return self._held
+        while runs and runs[0][2] <= now_s and runs[0][0] < now_s:
+            self._held -= int(runs.popleft()[3])
+        if not runs or runs[0][4] or not self.byte_s or runs[0][0] >= now_s:
+            return self._held
+        _, start_s, _, count, _ = runs[0]
+        crossed = math.floor((now_s - start_s) / self.byte_s + 1e-9)
+        return self._held - min(max(crossed, 0), int(count))
 
     def admit(self, data: bytes, now_s: float) -> tuple[bytes, float]:
         """The bytes of ``data`` there is room for at ``now_s`` (a prefix: the rest are dropped
@@ -99,14 +105,15 @@ class InputFifo:
         start_s = max(self._line_free_s, now_s)
         if taken:
             self._line_free_s = start_s + len(taken) * self.byte_s
-            self._runs.append([now_s, self._line_free_s, len(taken)])
+            self._runs.append([now_s, start_s, self._line_free_s, len(taken), 0])
             self._held += len(taken)
         return taken, start_s
 
     def hold_until(self, until_s: float) -> None:
         """The firmware takes the last admitted chunk no earlier than ``until_s`` (it is busy)."""
-        if self._runs:
-            self._runs[-1][1] = max(self._runs[-1][1], until_s)
+        if self._runs and until_s > self._runs[-1][2]:
+            self._runs[-1][2] = until_s
+            self._runs[-1][4] = 1
 
     def line_free_s(self) -> float:
         """When the last admitted byte has crossed the line."""

@@ -27,8 +27,8 @@ sources are silent, each marked so a measurement can replace it:
   most `INPUT_CAPACITY` bytes at one instant and holds them while the module is busy; a command
   still incomplete past `COMMAND_CAPACITY` bytes (only an I2C_DIRECT without STOP can be) is
   dropped with ``00 02`` (the documented buffer-overflow error) and the rest ignored until the
-  next gap; answers wait in at most `OUTPUT_CAPACITY` bytes. Dropped bytes are counted
-  (`buffer_stats`).
+  next gap; answers wait in at most `OUTPUT_CAPACITY` bytes. Dropped bytes, and bytes ignored
+  until a gap, are counted (`buffer_stats`).
 """
 
 from __future__ import annotations
@@ -134,6 +134,7 @@ class UsbIssBridge:
             return
         self._last_rx_s = now_s
         if self._discarding:
+            self._input.dropped_bytes += len(data)  # ignored until the gap: lost all the same
             return
         data, _ = self._input.admit(data, now_s)
         self._rx += data
