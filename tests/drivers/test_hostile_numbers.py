@@ -21,7 +21,7 @@ from typing import Any
 import can
 import pytest
 from graspio.drivers.barrett_hand import BarrettHand
-from graspio.drivers.errors import CommandRangeError
+from graspio.drivers.errors import CommandRangeError, LifecycleError
 from graspio.drivers.i2c_buspirate import BusPirateI2C
 from graspio.drivers.i2c_usbiss import UsbIssI2C
 from graspio.drivers.interfaces import HandDigit
@@ -492,3 +492,32 @@ def test_hostile_numbers_are_refused_before_any_byte(row: Row, world: dict[str, 
         assert str(raised.value)  # the message was built (never fails on its own value)
 
     check()
+
+
+def test_a_refused_configuration_changes_nothing_on_the_host_or_the_board() -> None:
+    """configure(finger_mask=1.5) kept 1.5 and sent 12 bytes; configure() on an active board
+    stored its values; activate(0) streamed at the default rate. Each is refused and leaves
+    the configuration and the line as they were."""
+    register_url_scheme()
+    clock = SimulatedClock(START_S)
+    counted = Counted(proximity_board(plant=NoSurfacePlant(), start_s=START_S))
+    name = f"hostile-config-{next(_names)}"
+    publish(name, counted, clock=clock)
+    try:
+        with ProximityBoard(f"graspio://{name}", clock=clock, finger_mask=0x03) as board:
+            before = counted.received
+            for bad in (1.5, math.nan, 0x08, True):
+                with pytest.raises(CommandRangeError):
+                    board.configure(finger_mask=bad)
+            assert (board.finger_mask, counted.received) == (0x03, before)
+            for rate in (0, -1, 1.5, math.inf):
+                with pytest.raises(CommandRangeError):
+                    board.activate(rate)  # type: ignore[arg-type]
+            assert counted.received == before  # not even the configuration went out
+            board.activate(50)
+            with pytest.raises(LifecycleError):
+                board.configure(finger_mask=0x01, emitter_current=10)
+            assert (board.finger_mask, board.rate_hz) == (0x03, 50)
+            assert board.read().finger_mask == 0x03  # the board streams what it was told
+    finally:
+        unpublish(name)
