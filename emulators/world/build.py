@@ -1,8 +1,16 @@
-"""Build a `World` from a `Scene`: the table, the objects, the wires and the hand on its wrist."""
+"""Build a `World` from a `Scene`: the table, the objects, the wires and the hand on its wrist.
+
+A build checks the scene's limits (`scene_limits`) before it connects pybullet, and can be
+cancelled: ``cancel`` (a `threading.Event` or a callable returning True) is looked at before
+every body, every wire segment, the hand, and every `SETTLE_SLICE_S` of settling; once set,
+the world is closed (pybullet disconnected) and `BuildCancelledError` raised, so a CLI that sets
+an Event from its SIGINT/SIGTERM handler ends a build within one slice of work.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import threading
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -10,9 +18,36 @@ from graspio.emulators.world.engine import GROUP_ALL, GROUP_STATIC, Surface, Wor
 from graspio.emulators.world.hands import HandModel, build_hand
 from graspio.emulators.world.objects import ObjectSpec, spawn
 from graspio.emulators.world.scene import Scene, SceneError, TableSpec
+from graspio.emulators.world.scene_limits import check_object, check_scene
+from graspio.protocols.errors import GraspioError
 
 SETTLE_S = 0.25
 """Time given to objects to come to rest on the table before a run starts."""
+SETTLE_SLICE_S = 0.01
+"""Settling runs in slices this long (s of world time) with a cancel check between them."""
+
+Cancel = Callable[[], bool] | threading.Event
+"""What `build_world` polls to learn it should stop: an Event, or a callable true when set."""
+
+
+class BuildCancelledError(GraspioError):
+    """A world build stopped because its caller cancelled it (a signal); nothing was left
+    connected."""
+
+
+BuildCancelled = BuildCancelledError  # the name the CLI's brief uses
+
+
+def _checker(cancel: Cancel | None) -> Callable[[], None]:
+    if cancel is None:
+        return lambda: None
+    is_set = cancel.is_set if isinstance(cancel, threading.Event) else cancel
+
+    def check() -> None:
+        if is_set():
+            raise BuildCancelledError("the world build was cancelled")
+
+    return check
 
 
 @dataclass
@@ -78,9 +113,17 @@ def build_world(
     config: WorldConfig | None = None,
     start_s: float = 0.0,
     settle_s: float = SETTLE_S,
+    cancel: Cancel | None = None,
 ) -> BuiltWorld:
     """Build ``scene``. ``objects`` keeps only the named objects (all by default); ``replace``
-    swaps in moved or changed copies by name (an experiment's trial pose)."""
+    swaps in moved or changed copies by name (an experiment's trial pose). ``cancel`` stops the
+    build with `BuildCancelledError` (the world closed first); a scene past its limits raises
+    `SceneError` before pybullet is touched."""
+    check_scene(scene)
+    for name, spec in (replace or {}).items():
+        check_object(spec, f"{scene.source or scene.name} replacement {name!r}")
+    check = _checker(cancel)
+    check()
     world = World(config, start_s=start_s)
     try:
         built = BuiltWorld(scene, world, None)
@@ -91,18 +134,27 @@ def build_world(
         for spec in scene.objects:
             if keep is not None and spec.name not in keep:
                 continue
+            check()
             chosen = (replace or {}).get(spec.name, spec)
             built.objects[spec.name] = spawn(world, chosen)
         if scene.wires:
             from graspio.emulators.world.wires import spawn_wire  # noqa: PLC0415 (only with wires)
 
             for wire in scene.wires:
-                built.wires[wire.name] = spawn_wire(world, wire)
+                built.wires[wire.name] = spawn_wire(world, wire, between=check)
+        check()
         if scene.hand is not None:
             built.hand = build_hand(world, scene.hand)
-        if settle_s > 0:
-            world.settle(settle_s)
+        _settle(world, settle_s, check)
         return built
     except BaseException:
         world.close()
         raise
+
+
+def _settle(world: World, settle_s: float, check: Callable[[], None]) -> None:
+    """`World.settle` in slices, looking at ``check`` between them."""
+    end_s = world.t_s + max(settle_s, 0.0)
+    while world.t_s < end_s - world.dt_s / 2:
+        check()
+        world.advance_to(min(world.t_s + SETTLE_SLICE_S, end_s))

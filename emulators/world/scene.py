@@ -23,6 +23,14 @@ top surface. Example::
     rate_hz = 50
 
 `load_scene` takes a shipped scene's name (`SCENE_NAMES`) or a path to a ``.toml`` file.
+
+Every scene is checked against stated limits before anything is built
+(`graspio.emulators.world.scene_limits`): at most 100 objects of at most 16 parts, 10 wires,
+500 bodies (objects + wire segments); wires up to 2000 mm long in 2..200 segments, 50 mm thick,
+lifted up to 1000 mm; sizes in (0, 5000] mm; positions finite within +-5000 mm; angles finite;
+masses finite, objects in (0, 100] kg (0 when fixed), wires in (0, 10] kg; frictions in [0, 10];
+reflectivity and colour in [0, 1]. A scene past one raises `SceneError` naming the key, its
+value and the limit.
 """
 
 from __future__ import annotations
@@ -290,7 +298,7 @@ def parse_scene(data: Mapping[str, Any], *, source: str = "scene") -> Scene:
         if name in seen:
             raise SceneError(f"{source}: two bodies are named {name!r}")
         seen.add(name)
-    return Scene(
+    scene = Scene(
         name=str(data.get("name", Path(source).stem)),
         description=str(data.get("description", "")),
         seed=int(data.get("seed", 0)),
@@ -301,3 +309,7 @@ def parse_scene(data: Mapping[str, Any], *, source: str = "scene") -> Scene:
         devices={str(k): dict(v) for k, v in devices.items()},
         source=source,
     )
+    from graspio.emulators.world.scene_limits import check_scene  # noqa: PLC0415 (imports us)
+
+    check_scene(scene)
+    return scene

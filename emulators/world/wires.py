@@ -29,6 +29,7 @@ for the ToF rays), the supports as ``NAME.support[j]`` (grey plastic).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from graspio.emulators.world.engine import GROUP_ALL, GROUP_OBJECT, GROUP_STATIC, Surface, World
 from graspio.emulators.world.scene import WireSpec
@@ -56,9 +57,12 @@ def segment_count(spec: WireSpec) -> int:
     return max(1, min(spec.segments, longest))
 
 
-def spawn_wire(world: World, spec: WireSpec) -> list[int]:
+def spawn_wire(
+    world: World, spec: WireSpec, *, between: Callable[[], None] | None = None
+) -> list[int]:
     """Create ``spec`` in ``world``; returns the segments' body ids, first end first (the
-    supports of a lifted wire are not in the list)."""
+    supports of a lifted wire are not in the list). ``between`` runs before each segment (a
+    build's cancel check: it raises to stop)."""
     p = world.p
     n = segment_count(spec)
     radius = spec.diameter_mm / 2000.0
@@ -79,6 +83,8 @@ def spawn_wire(world: World, spec: WireSpec) -> list[int]:
     surface = Surface(spec.material, spec.reflectivity)
     bodies: list[int] = []
     for i in range(n):
+        if between is not None:
+            between()
         s = (i + 0.5) * seg
         centre = [x0 + heading[0] * s, y0 + heading[1] * s, z]
         body = int(
