@@ -116,6 +116,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(head, command, rest)
     except KeyboardInterrupt:
         return _interrupted(command)
+    except BrokenPipeError:
+        # The reader went away (`| head`): say nothing more, and keep the interpreter's last
+        # flush of stdout from raising again on the closed pipe.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return EXIT_BROKEN_PIPE
     except Exception as err:
         # A cleanup that fails while an interrupt unwinds (a driver resetting a buffer the
         # interrupted frame still views) raises its own error with the interrupt as context:
@@ -124,13 +131,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         _log.debug("while interrupted: %r", err)
         return _interrupted(command)
-    except BrokenPipeError:
-        # The reader went away (`| head`): say nothing more, and keep the interpreter's last
-        # flush of stdout from raising again on the closed pipe.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-        return EXIT_BROKEN_PIPE
 
 
 def _interrupted(command: str | None) -> int:

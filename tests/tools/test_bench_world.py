@@ -26,8 +26,10 @@ def test_bench_world_json_has_its_keys() -> None:
         capture_output=True,
         text=True,
         timeout=120,
-        check=True,
+        check=False,
     )
+    # --quick is a smoke test: its speed-up may miss the target, which exits 3 (not a failure)
+    assert done.returncode in (0, 3), done.stderr
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 1, done.stdout  # progress goes to stderr
     result = json.loads(lines[0])

@@ -88,9 +88,11 @@ def test_bench_barrett_json_is_one_object() -> None:
         capture_output=True,
         text=True,
         timeout=180,
-        check=True,
+        check=False,
     )
     result = json.loads(done.stdout)
+    met = all(t["met"] for t in result["targets"].values())
+    assert done.returncode == (0 if met else 3), done.stderr  # a missed target exits 3
     for key in (
         "positions_hz_in_process",
         "positions_hz_slcan",

@@ -118,7 +118,9 @@ def test_a_closed_stdout_ends_quietly(
     with open(write, "w", encoding="utf-8") as closed:
         monkeypatch.setattr(sys, "stdout", closed)
         assert cli.main(["bench", "robotiq", "--json"]) == cli.EXIT_BROKEN_PIPE
-        closed.write("more")  # stdout now goes to /dev/null: the last flush cannot fail
+        # stdout now goes to /dev/null, so the interpreter's last flush cannot fail
+        assert os.readlink(f"/proc/self/fd/{write}") == os.devnull
+        closed.write("more")
     assert capsys.readouterr().err == ""
 
 

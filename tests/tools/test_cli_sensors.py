@@ -72,9 +72,11 @@ def test_bench_sensors_json_is_one_object() -> None:
         capture_output=True,
         text=True,
         timeout=180,
-        check=True,
+        check=False,
     )
     result = json.loads(done.stdout)
+    met = all(t["met"] for t in result["targets"].values())
+    assert done.returncode == (0 if met else 3), done.stderr  # a missed target exits 3
     assert result["decode_ratio_to_1mbaud"] > 0
     assert isinstance(result["proximity_frames_lost_10s"], int)
     assert result["proximity_frames_received"] > 0
