@@ -77,11 +77,12 @@ class ObjectSpec:
         if not self.parts:
             raise ValueError(f"object {self.name!r} has no parts")
         if self.mass_kg < 0 or (self.mass_kg == 0 and not self.fixed):
-            raise ValueError(f"object {self.name!r}: mass {self.mass_kg} kg must be positive")
+            raise ValueError(f"mass_kg = {self.mass_kg} must be positive")
         if not 0.0 <= self.reflectivity <= 1.0:
-            raise ValueError(f"object {self.name!r}: reflectivity must be within 0..1")
-        if self.friction < 0 or self.spinning_friction < 0 or self.rolling_friction < 0:
-            raise ValueError(f"object {self.name!r}: frictions must not be negative")
+            raise ValueError(f"reflectivity = {self.reflectivity} is outside [0, 1]")
+        for key in ("friction", "spinning_friction", "rolling_friction"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"{key} = {getattr(self, key)} must not be negative")
 
     def moved(
         self,
