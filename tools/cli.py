@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.metadata
 import logging
 import os
 import signal
@@ -50,13 +49,22 @@ def _level(text: str) -> int:
     return level
 
 
+class _Version(argparse.Action):
+    """``--version``: the installed package's version, read only when asked (importlib.metadata
+    takes a tenth of a second to import)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *_args: object, **_kw: object) -> None:
+        import importlib.metadata  # noqa: PLC0415
+
+        print(f"graspio {importlib.metadata.version('graspio')}")
+        parser.exit()
+
+
 def global_options() -> argparse.ArgumentParser:
     """The options that come before the command (also before ``emulate ... --world``)."""
     parser = argparse.ArgumentParser(add_help=False)
     parser.add_argument(
-        "--version",
-        action="version",
-        version=f"graspio {importlib.metadata.version('graspio')}",
+        "--version", action=_Version, nargs=0, help="show graspio's version and exit"
     )
     loud = parser.add_mutually_exclusive_group()
     loud.add_argument(

@@ -26,10 +26,13 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
 from graspio.tools import options
 from graspio.tools.console import stop_on_signals
+
+if TYPE_CHECKING:
+    from graspio.emulators.hosts.pty_host import PtyGroup
 
 log = logging.getLogger("graspio.emulate")
 
@@ -106,6 +109,7 @@ def _links(args: argparse.Namespace, parser: argparse.ArgumentParser) -> list[Pa
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     """Build the world, serve the devices until SIGINT/SIGTERM, then close everything."""
     # Imported here: the world imports pybullet, which no other graspio command needs.
+    from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost  # noqa: PLC0415
     from graspio.emulators.world.build import build_world  # noqa: PLC0415
     from graspio.emulators.world.realtime import RealtimeStepper  # noqa: PLC0415
     from graspio.emulators.world.scene import SceneError, load_scene  # noqa: PLC0415
