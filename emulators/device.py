@@ -65,9 +65,10 @@ class InputFifo:
     no line rate, such as USB CDC), from when the line is next free, and each is taken when it
     has crossed. A firmware that is busy says so with `hold_until`: then the whole chunk stays
     held until then (overstating the fill by at most one chunk, which errs towards dropping,
-    never towards growing). Nothing is taken at the instant it was admitted, so even a link with
-    no line rate takes at most ``capacity`` bytes at one instant. What does not fit is dropped
-    and counted in ``dropped_bytes``, as a UART overrun loses it.
+    never towards growing). A link with no line rate and a firmware that answers at once takes
+    each write whole up to ``capacity`` bytes (a lock-step client may trade many requests and
+    replies at one instant). What does not fit is dropped and counted in ``dropped_bytes``, as a
+    UART overrun loses it.
     """
 
     def __init__(self, capacity: int, byte_s: float = 0.0) -> None:
@@ -87,7 +88,7 @@ class InputFifo:
     def held(self, now_s: float) -> int:
         """Bytes admitted and not yet taken at ``now_s``."""
         runs = self._runs
-        while runs and runs[0][2] <= now_s and runs[0][0] < now_s:
+        while runs and runs[0][2] <= now_s:
             self._held -= int(runs.popleft()[3])
         if not runs or runs[0][4] or not self.byte_s or runs[0][0] >= now_s:
             return self._held

@@ -122,7 +122,8 @@ def test_a_flood_is_dropped_and_counted_and_the_next_request_is_answered(
         device.receive(garbage[i : i + HOST_READ], flood_s)  # type: ignore[attr-defined]
         _stats_bounded(device.buffer_stats(flood_s))  # type: ignore[attr-defined]
     stats = device.buffer_stats(flood_s)  # type: ignore[attr-defined]
-    assert stats.input_dropped > FLOOD_BYTES - 2 * stats.input_capacity - 4096
+    # Each write is cut at the bound; a line-paced device keeps about one FIFO of the megabyte.
+    assert stats.input_dropped >= FLOOD_BYTES - (FLOOD_BYTES // HOST_READ + 1) * 1024
     assert stats.input_capacity <= 8192  # a FIFO, not a megabyte queue
 
     # The host keeps collecting what the device sends; the client sends its request after a pause.
@@ -151,11 +152,13 @@ def test_a_fifo_takes_bytes_as_they_cross_the_line() -> None:
     assert fifo.held(3.0) == 0
 
 
-def test_a_fifo_without_line_rate_takes_at_most_its_capacity_at_one_instant() -> None:
+def test_a_fifo_without_line_rate_takes_each_write_up_to_its_capacity() -> None:
     fifo = InputFifo(10)
-    assert len(fifo.admit(bytes(8), 1.0)[0]) == 8
-    assert len(fifo.admit(bytes(8), 1.0)[0]) == 2
-    assert len(fifo.admit(bytes(8), 1.0 + 1e-9)[0]) == 8
+    assert len(fifo.admit(bytes(80), 1.0)[0]) == 10
+    assert len(fifo.admit(bytes(8), 1.0)[0]) == 8  # taken at once: the next write fits again
+    fifo.admit(bytes(8), 1.0)
+    fifo.hold_until(2.0)  # unless the firmware is busy with it
+    assert len(fifo.admit(bytes(8), 1.5)[0]) == 2
 
 
 def test_an_output_queue_drops_whole_chunks_past_its_capacity() -> None:
