@@ -55,6 +55,9 @@ class GraspConfig:
     # -- bounds (s) ----------------------------------------------------------------------------
     frame_timeout_s: float = 0.5
     """One tactile read (the pads stream at 50 Hz, a frame each 20 ms)."""
+    max_frame_age_s: float = 0.1
+    """A frame sampled longer ago than this when read is refused (`frame_age`): five frame
+    periods at 50 Hz, so the controller never decides on what the pads felt a while ago."""
     reference_timeout_s: float = 2.0
     contact_timeout_s: float = 10.0
     """The whole ramp: from the first close command to both pads in contact."""
@@ -74,6 +77,7 @@ class GraspConfig:
             raise ValueError(f"force_step_n must be > 0, got {self.force_step_n}")
         for name in (
             "frame_timeout_s",
+            "max_frame_age_s",
             "reference_timeout_s",
             "contact_timeout_s",
             "settle_timeout_s",

@@ -53,7 +53,11 @@ class _Grasp:
         self.clock = clock
         self.config = config or GraspConfig()
         self._reader = PadReader(
-            pads, clock, self.config.filters, frame_timeout_s=self.config.frame_timeout_s
+            pads,
+            clock,
+            self.config.filters,
+            frame_timeout_s=self.config.frame_timeout_s,
+            max_frame_age_s=self.config.max_frame_age_s,
         )
         self._timeline = Timeline(clock.now)
         self._forces: list[float] = []
@@ -132,6 +136,8 @@ class _Grasp:
             contact_opening_mm=contact.state.position_mm if contact and in_contact else None,
             final_opening_mm=final_opening_mm,
             timeline=self._timeline.stamps,
+            stale_frames_refused=self._reader.stale_refused,
+            oldest_refused_frame_s=self._reader.oldest_refused_s,
         )
 
 

@@ -6,10 +6,16 @@ look it drops whatever has queued up (``read_all``) and then reads until it has 
 both pads. Every read is bounded by ``frame_timeout_s`` and by the caller's deadline on the
 injected clock; a pad that never shows up raises `RegraspTimeoutError`, and the driver's own
 `DeviceTimeoutError` passes through.
+
+A frame older than ``max_frame_age_s`` when it is read (`frame_age`: sampled long before it
+reached the host, in a port's backlog or from a world behind the clock) is refused: counted in
+`stale_refused`, logged, and never used; if only stale frames come before the deadline, the
+timeout says so.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,9 +27,12 @@ from graspio.control.regrasp.filters import (
     in_contact,
     reference_offset,
 )
+from graspio.control.regrasp.frame_age import FrameAge
 from graspio.control.regrasp.report import PadMaps
 from graspio.drivers.interfaces import Clock, TactilePadSensor, TactileSample
 from numpy.typing import NDArray
+
+_log = logging.getLogger(__name__)
 
 LEFT_PAD = 0
 RIGHT_PAD = 1
@@ -44,13 +53,25 @@ class PadReader:
     """Fresh frames of both pads, filtered against a reference taken before the grasp."""
 
     def __init__(
-        self, pads: TactilePadSensor, clock: Clock, config: FilterConfig, frame_timeout_s: float
+        self,
+        pads: TactilePadSensor,
+        clock: Clock,
+        config: FilterConfig,
+        frame_timeout_s: float,
+        max_frame_age_s: float = float("inf"),
     ) -> None:
         self._pads = pads
         self._clock = clock
         self._config = config
         self._frame_timeout_s = frame_timeout_s
+        self._max_age_s = max_frame_age_s
+        self._ages = FrameAge()
         self._reference: Reference | None = None
+        self.stale_refused = 0
+        """Frames refused for being older than ``max_frame_age_s``."""
+        self.oldest_refused_s = 0.0
+        """The oldest known age among them (s); frames read before any fresh one have no
+        known age (`frame_age`)."""
 
     @property
     def reference(self) -> Reference | None:
@@ -95,7 +116,38 @@ class PadReader:
         return in_contact(maps.left, self._config) and in_contact(maps.right, self._config)
 
     def _read(self, deadline_s: float, what: str) -> TactileSample:
-        remaining = deadline_s - self._clock.now()
-        if remaining <= 0.0:
-            raise RegraspTimeoutError(f"the tactile pads did not deliver {what} in time")
-        return self._pads.read(min(self._frame_timeout_s, remaining))
+        """The next frame no older than the bound; stale ones are refused and counted."""
+        refused = 0
+        oldest_s = 0.0
+        try:
+            while True:
+                remaining = deadline_s - self._clock.now()
+                if remaining <= 0.0:
+                    stale = f" (refused {refused} stale frames)" if refused else ""
+                    raise RegraspTimeoutError(
+                        f"the tactile pads did not deliver {what} in time{stale}"
+                    )
+                began = self._clock.now()
+                sample = self._pads.read(min(self._frame_timeout_s, remaining))
+                age_s = self._ages.age_s(sample, self._clock.now() - began)
+                if age_s <= self._max_age_s:
+                    return sample
+                refused += 1
+                if age_s != float("inf"):  # unknown until a fresh frame was seen
+                    oldest_s = max(oldest_s, age_s)
+        finally:
+            if refused:
+                self.stale_refused += refused
+                self.oldest_refused_s = max(self.oldest_refused_s, oldest_s)
+                _log.warning(
+                    "refused %d tactile frames older than %s or of unknown age (the oldest "
+                    "known %s) while reading %s",
+                    refused,
+                    _ms(self._max_age_s),
+                    _ms(oldest_s),
+                    what,
+                )
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1000:.0f} ms"

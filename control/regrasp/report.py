@@ -74,6 +74,10 @@ class GraspReport:
     final_opening_mm: float | None
     """The opening after the final close."""
     timeline: tuple[Stamp, ...]
+    stale_frames_refused: int = 0
+    """Tactile frames refused for being older than the configured bound."""
+    oldest_refused_frame_s: float = 0.0
+    """The age of the oldest refused frame (s); 0 when none was refused."""
 
     @property
     def correction(self) -> Correction | None:

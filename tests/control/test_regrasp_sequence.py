@@ -174,7 +174,9 @@ class FakePads(Lifecycled):
         taxels = np.clip(np.rint(counts), 0, 4095).astype(np.uint16)
         taxels.setflags(write=False)
         self.world.log.append(("pads.read", pad))
-        return TactileSample(pad, taxels, 0, self.world.clock.now(), self._seq, 0, False)
+        now = self.world.clock.now()
+        t_us = round(now * 1e6) & 0xFFFFFFFF  # the board's cycle time follows the clock
+        return TactileSample(pad, taxels, t_us, now, self._seq, 0, False)
 
     def read_all(self) -> list[TactileSample]:
         return []
