@@ -231,10 +231,11 @@ class SimArm:
         self._call(self._wrist.stop)
 
     def _wait(self, duration_s: float, timeout_s: float | None) -> ArmState:
+        """Wait for the wrist to finish: at most ``timeout_s`` when the caller gives one (a
+        world running behind the clock finishes the move late, and the caller's bound is the
+        one that counts), else the move's own duration and a second."""
         clock = self._clock
-        limit = duration_s + SETTLE_S + (1.0 if timeout_s is None else 0.0)
-        if timeout_s is not None:
-            limit = min(limit, timeout_s)
+        limit = duration_s + SETTLE_S + 1.0 if timeout_s is None else timeout_s
         deadline = clock.now() + limit
         clock.sleep(max(duration_s, 0.0))
         while self._call(lambda: self._wrist.moving):
