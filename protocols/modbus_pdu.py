@@ -40,11 +40,12 @@ class ExceptionCode(IntEnum):
     GATEWAY_TARGET_DEVICE_FAILED_TO_RESPOND = 0x0B
 
 
-EXCEPTION_CODES = range(0x01, 0x0C)
-"""Exception codes a reply may carry: those of §7 (01-06, 08, 0A, 0B) and the two gaps between
-them (07 was NEGATIVE ACKNOWLEDGE in Modicon's PI-MBUS-300). Code 00 and codes above 0B are
-defined nowhere; a frame carrying one is not an exception reply but a chance CRC match (the
-content-based RTU decoder relies on this to refuse such candidates)."""
+EXCEPTION_CODES: frozenset[int] = frozenset(code.value for code in ExceptionCode)
+"""Exception codes a reply may carry: exactly those Modbus Application Protocol V1.1b3 §7
+defines (01-06, 08, 0A, 0B). 00, 07, 09 and codes above 0B are not defined there (07 was
+NEGATIVE ACKNOWLEDGE in Modicon's older PI-MBUS-300; no graspio device sends it), so a frame
+carrying one is not an exception reply but a chance CRC match: the content-based RTU
+decoder relies on this to refuse such candidates, and the encoder refuses to produce one."""
 
 
 # Spec limits (Modbus Application Protocol §6.3, §6.12, §6.17).
@@ -274,7 +275,9 @@ def parse_response(pdu: bytes) -> Response:
     if function & EXCEPTION_FLAG:
         _expect_len(data, 1, "exception response")
         if data[0] not in EXCEPTION_CODES:
-            raise FrameError(f"exception code {data[0]} is not a Modbus exception code (1..11)")
+            raise FrameError(
+                f"exception code {data[0]} is not a Modbus exception code (01-06, 08, 0A, 0B)"
+            )
         return ExceptionResponse(function & ~EXCEPTION_FLAG, data[0])
     if function in (*_READS, FunctionCode.READ_WRITE_MULTIPLE_REGISTERS):
         if not data or data[0] != len(data) - 1 or data[0] % 2 or not data[0]:

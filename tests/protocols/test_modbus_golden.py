@@ -111,7 +111,7 @@ def test_a_chance_exception_with_code_0_does_not_beat_the_reply_it_sits_in() -> 
     )
 
 
-@pytest.mark.parametrize("code", [0x00, 0x0C, 0xFF])
+@pytest.mark.parametrize("code", [0x00, 0x07, 0x09, 0x0C, 0xFF])
 def test_an_exception_code_modbus_does_not_define_is_no_frame(code: int) -> None:
     wire = encode_frame(9, bytes((0x84, code)))
     assert RtuDecoder(Role.RESPONSES).feed(wire) == []
@@ -121,10 +121,19 @@ def test_an_exception_code_modbus_does_not_define_is_no_frame(code: int) -> None
         encode_response(ExceptionResponse(0x04, code))
 
 
-@pytest.mark.parametrize("code", list(EXCEPTION_CODES))
+# Modbus Application Protocol V1.1b3 §7, the table as printed: 07 and 09 are not in it.
+SPEC_EXCEPTION_CODES = (0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x0A, 0x0B)
+
+
+def test_the_exception_codes_are_exactly_those_of_the_spec() -> None:
+    assert sorted(EXCEPTION_CODES) == list(SPEC_EXCEPTION_CODES)
+
+
+@pytest.mark.parametrize("code", SPEC_EXCEPTION_CODES)
 def test_every_defined_exception_code_decodes(code: int) -> None:
     wire = encode_response_frame(9, ExceptionResponse(0x04, code))
     assert RtuDecoder(Role.RESPONSES).feed(wire) == [RtuFrame(9, wire[1:-2])]
+    assert parse_response(wire[1:-2]) == ExceptionResponse(0x04, code)
 
 
 def test_a_decoder_told_the_function_hunts_past_replies_to_other_functions() -> None:

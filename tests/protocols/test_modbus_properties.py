@@ -21,6 +21,7 @@ import pytest
 from graspio.protocols.crc import crc16_modbus, crc16_modbus_bytes
 from graspio.protocols.errors import ChecksumError, CommandRangeError, GraspioError
 from graspio.protocols.modbus_pdu import (
+    EXCEPTION_CODES,
     ExceptionResponse,
     FunctionCode,
     ReadRegisters,
@@ -70,7 +71,7 @@ responses = st.one_of(
     st.builds(RegistersResponse, st.sampled_from([FC03, FC04, FC23]), _words(1, 125)),
     st.builds(WriteSingleRegister, u16, u16),
     st.builds(WriteMultipleResponse, u16, st.integers(1, 123)),
-    st.builds(ExceptionResponse, st.integers(1, 0x7F), st.integers(1, 0x0B)),
+    st.builds(ExceptionResponse, st.integers(1, 0x7F), st.sampled_from(sorted(EXCEPTION_CODES))),
 )
 PDUS = {Role.REQUESTS: requests, Role.RESPONSES: responses}
 ENCODE: dict[Role, Callable[[int, object], bytes]] = {
