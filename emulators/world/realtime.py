@@ -133,6 +133,10 @@ class RealtimeStepper:
         self._run_calls()
         world = self.world
         now = self.clock()
+        if self.ticks == 0 and now > world.t_s:
+            # The world was built and settled before real time began: start it at the present
+            # (its time base moves; nothing is stepped, so nothing jumps).
+            world.skip_steps(int((now - world.t_s) / world.dt_s))
         self.ticks += 1
         self.max_behind_s = max(self.max_behind_s, now - world.t_s - world.dt_s)
         behind = int((now - world.t_s) / world.dt_s)
