@@ -139,7 +139,7 @@ class PadReader:
             if refused:
                 self.stale_refused += refused
                 self.oldest_refused_s = max(self.oldest_refused_s, oldest_s)
-                _log.warning(
+                _log.info(
                     "refused %d tactile frames older than %s or of unknown age (the oldest "
                     "known %s) while reading %s",
                     refused,
