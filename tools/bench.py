@@ -23,6 +23,7 @@ EXIT_TARGET_MISSED = 3
 steps = options.int_in(1, what="steps")
 repeats = options.int_in(1, what="repeats")
 rounds = options.int_in(1, what="rounds")
+count = options.int_in(0, what="count")
 
 
 def add_parser(commands: Any) -> None:
@@ -78,6 +79,10 @@ def add_parser(commands: Any) -> None:
     world.add_argument(
         "--quick", action="store_true", help="a few steps, one short grasp: a smoke test"
     )
+    demo = _bench(names, "demo", "real-time demo success rate, quiet and beside CPU hogs")
+    demo.add_argument("--runs", type=count, default=5, help="quiet runs (default 5)")
+    demo.add_argument("--loaded-runs", type=count, default=20, help="loaded runs (default 20)")
+    demo.add_argument("--hogs", type=count, default=2, help="CPU hogs beside a loaded run (2)")
     parser.set_defaults(run=run)
 
 

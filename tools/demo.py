@@ -3,47 +3,30 @@
 The built-in world (scene ``paper003``: a 2F-85 with two 11 x 11 tactile pads over a table and
 the wooden box o0) runs in this process with its devices on pseudo-terminals: the Robotiq
 firmware and the tactile pad controller, both fed by pybullet, every pybullet call on the one
-thread that serves the ptys. The real drivers open those ptys through pyserial; the simulated
+thread that serves the ptys, the firmware advanced before every physics step as in lock-step
+(`RealtimeStepper.sync`). The real drivers open those ptys through pyserial; the simulated
 wrist is adapted to the Arm interface; paper 003's controller (003_13855e38aa0055aa.txt Fig. 3)
 grasps a box placed off to one side of the pads, corrects once from what the pads felt, lifts it
-200 mm and holds it. The world then says whether the box is really up, and a report (Markdown and
-a PNG of the tactile maps) is written.
+200 mm and holds it. The world then says whether the box is really up (or that its physics
+blew up, a world fault, never a grasp outcome), and a report (Markdown, summary.json and a PNG
+of the tactile maps) is written.
+
+Exit status: 0 the grasp held, 1 it did not, 2 a usage error, 4 a world fault, 130 interrupted
+(Ctrl-C or SIGTERM: every port, pty and the world are closed first).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import random
 import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from graspio.control.regrasp.grasp import ReactiveGrasp
-from graspio.control.regrasp.report import GraspReport
-from graspio.drivers.clock import REAL_CLOCK
-from graspio.drivers.robotiq import RobotiqGripper
-from graspio.drivers.tactile_pads import TactilePads
-from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost
-from graspio.emulators.world.build import BuiltWorld, build_world
-from graspio.emulators.world.realtime import RealtimeStepper
-from graspio.emulators.world.scene import load_scene
-from graspio.tools.regrasp_experiment import TrialRecord, grasp_config, record_maps
-from graspio.tools.regrasp_report import tactile_figure
-from graspio.tools.regrasp_trials import (
-    CONFIG_BY_NAME,
-    HOLD_S,
-    TACTILE_RATE_HZ,
-    bring_up,
-    judge,
-    place_above,
-    trial_pose,
-)
-from graspio.tools.sim_arm import SimArm
-from graspio.tools.world_devices import build_device
+from graspio.tools.demo_options import ReportLock, add_demo_arguments
 
-DEFAULT_REPORT = Path("graspio-reports") / "demo"
+EXIT_FAILED = 1
+EXIT_WORLD_FAULT = 4
 
 
 def add_parser(commands: Any) -> None:
@@ -53,28 +36,8 @@ def add_parser(commands: Any) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--object", default="o0", help="paper 003 object o0..o9 (default o0)")
-    parser.add_argument(
-        "--config",
-        default="y 10 %",
-        choices=sorted(CONFIG_BY_NAME),
-        help="the initial pose error (default 'y 10 %%': a direct grasp of the box fails there)",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="which side the error goes to")
-    parser.add_argument(
-        "--timing",
-        choices=("reference", "fast"),
-        default="reference",
-        help="emulator timing profile (default reference)",
-    )
-    parser.add_argument(
-        "--report",
-        type=Path,
-        default=DEFAULT_REPORT,
-        metavar="DIR",
-        help=f"report folder (default {DEFAULT_REPORT})",
-    )
-    parser.set_defaults(run=run)
+    add_demo_arguments(parser)
+    parser.set_defaults(run=run, parser=parser)
 
 
 def _say(text: str) -> None:
@@ -82,22 +45,61 @@ def _say(text: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    parser: argparse.ArgumentParser = args.parser
+    try:
+        lock = ReportLock(args.report)
+    except OSError as err:
+        parser.error(str(err))
+    with lock:
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    # Imported here so `graspio --help` and usage errors never load pybullet or matplotlib.
+    from graspio.emulators.world.build import build_world  # noqa: PLC0415
+    from graspio.emulators.world.scene import load_scene  # noqa: PLC0415
+
     scene = load_scene("paper003")
     obj = scene.object(args.object)
-    config = CONFIG_BY_NAME[args.config]
     built = build_world(scene, objects=[obj.name], start_s=time.monotonic())
     try:
-        return _demo(args, built, obj.name, config.name)
+        return _demo(args, built, obj.name, args.config)
     finally:
         built.close()
 
 
-def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -> int:
+def _demo(args: argparse.Namespace, built: Any, name: str, config: str) -> int:
+    from graspio.control.regrasp.errors import RegraspError  # noqa: PLC0415
+    from graspio.control.regrasp.grasp import ReactiveGrasp  # noqa: PLC0415
+    from graspio.drivers.clock import REAL_CLOCK  # noqa: PLC0415
+    from graspio.drivers.errors import GraspioError  # noqa: PLC0415
+    from graspio.drivers.robotiq import RobotiqGripper  # noqa: PLC0415
+    from graspio.drivers.tactile_pads import TactilePads  # noqa: PLC0415
+    from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost  # noqa: PLC0415
+    from graspio.emulators.world.build import FLOOR_Z_M  # noqa: PLC0415
+    from graspio.emulators.world.faults import BlowUpWatch  # noqa: PLC0415
+    from graspio.emulators.world.realtime import RealtimeStepper  # noqa: PLC0415
+    from graspio.tools.demo_report import write_report  # noqa: PLC0415
+    from graspio.tools.demo_verdict import verdict  # noqa: PLC0415
+    from graspio.tools.regrasp_experiment import grasp_config  # noqa: PLC0415
+    from graspio.tools.regrasp_trials import (  # noqa: PLC0415
+        CONFIG_BY_NAME,
+        HOLD_S,
+        TACTILE_RATE_HZ,
+        bring_up,
+        judge,
+        place_above,
+        trial_pose,
+    )
+    from graspio.tools.sim_arm import SimArm  # noqa: PLC0415
+    from graspio.tools.world_devices import build_device  # noqa: PLC0415
+
     scene = built.scene
     obj = scene.object(name)
     hand = built.hand
     assert hand is not None
     stepper = RealtimeStepper(built.world)
+    watch = BlowUpWatch(built.world, {name: built.objects[name]}, floor_z_m=FLOOR_Z_M)
     devices = {
         dev: build_device(
             dev,
@@ -109,10 +111,12 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
         )
         for dev in ("robotiq", "tactile-pads")
     }
-    hosts = {dev: PtyHost(device) for dev, device in devices.items()}
+    hosts = {dev: PtyHost(stepper.sync(device)) for dev, device in devices.items()}
     group = PtyGroup(hosts.values(), tick=stepper.tick, name="graspio-demo")
     stepper.wake = group.wake
     label = obj.extra.get("label", name)
+    report = None
+    error: str | None = None
     with group:
         group.start()
         pose, shift_y, shift_z, beta = trial_pose(
@@ -142,110 +146,37 @@ def _demo(args: argparse.Namespace, built: BuiltWorld, name: str, config: str) -
             arm.move_to(pose)
             report = ReactiveGrasp(gripper, pads, arm, REAL_CLOCK, grasp_config()).run()
             REAL_CLOCK.sleep(HOLD_S)
-            success, lift_mm, held = stepper.call(lambda: judge(built, name, start_z))
+        except (GraspioError, RegraspError) as err:
+            error = f"{type(err).__name__}: {err}"
         finally:
             pads.close()
             gripper.close()
             arm.close()
-    _tell(report, lift_mm, held, success)
-    _write_report(
+        held_up, lift_mm, held = stepper.call(lambda: judge(built, name, start_z))
+        fault = stepper.call(watch.check)
+        lag = stepper.lag
+    told = verdict(report, success=held_up, lift_mm=lift_mm, held=held, fault=fault, error=error)
+    for line in told.lines:
+        _say(line)
+    if lag.max_behind_s > 0.05 or lag.skipped_steps:
+        _say(
+            f"The world fell behind real time by up to {lag.max_behind_s * 1000:.0f} ms "
+            f"({lag.skipped_steps} steps skipped)."
+        )
+    write_report(
         args.report,
         report,
+        told,
         name=name,
         config=config,
         shifts=(shift_y, shift_z, beta),
         lift_mm=lift_mm,
         held=held,
-        success=success,
+        fault=fault,
+        lag=lag.as_dict(),
         wall_s=time.monotonic() - started,
     )
-    _say(f"Report: {args.report / 'README.md'}")
-    return 0 if success else 1
-
-
-def _tell(report: GraspReport, lift_mm: float, held: bool, success: bool) -> None:
-    if report.contact_force_n is not None:
-        _say(
-            f"First contact on both pads at {report.contact_force_n:.0f} N, jaws "
-            f"{report.contact_opening_mm or 0:.1f} mm apart (forces commanded, in order: "
-            f"{', '.join(f'{f:.0f}' for f in report.forces_n)} N)."
-        )
-    c = report.correction
-    if c is not None and report.move is not None:
-        _say(
-            f"The pads said the grasp was off: correction dy {c.dy_mm:+.1f} mm, dz "
-            f"{c.dz_mm:+.1f} mm, beta {np.degrees(c.beta_rad):+.1f} degrees. The jaws opened, "
-            "the arm made that one move, and the jaws closed again at full force."
-        )
-    elif c is not None:
-        _say("The pads said the grasp was already centred: no correction move.")
-    _say(
-        f"Lifted and held: the object is {lift_mm:.0f} mm above where it stood and "
-        f"{'still between' if held else 'no longer between'} the pads."
-    )
-    _say(
-        "Success: the re-grasp held."
-        if success
-        else f"The grasp did not hold (controller outcome: {report.outcome.name})."
-    )
-
-
-def _write_report(
-    out: Path,
-    report: GraspReport,
-    *,
-    name: str,
-    config: str,
-    shifts: tuple[float, float, float],
-    lift_mm: float,
-    held: bool,
-    success: bool,
-    wall_s: float,
-) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    c = report.correction
-    rec = TrialRecord(
-        obj=name,
-        config=config,
-        index=0,
-        reactive=True,
-        success=success,
-        lift_mm=round(lift_mm, 2),
-        between_pads=held,
-        outcome=report.outcome.name,
-        shift_y_mm=shifts[0],
-        shift_z_mm=shifts[1],
-        beta_deg=shifts[2],
-        correction=None if c is None else (c.dy_mm, c.dz_mm, float(np.degrees(c.beta_rad))),
-        contact_maps=record_maps(report.contact_maps),
-        final_maps=record_maps(report.final_maps),
-        sim_s=wall_s,
-    )
-    figure = tactile_figure([rec], out / "tactile-maps.png") if rec.correction else False
-    summary = {
-        "demo": "reactive-regrasp",
-        "object": name,
-        "config": config,
-        "success": success,
-        "lift_mm": round(lift_mm, 1),
-        "between_pads": held,
-        "outcome": report.outcome.name,
-        "correction": rec.correction,
-        "wall_s": round(wall_s, 1),
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    lines = [
-        "# graspio demo: one reactive tactile re-grasp (paper 003)",
-        "",
-        f"Object {name}, initial pose error {config} (y {shifts[0]:+.1f} mm, z "
-        f"{shifts[1]:+.1f} mm, beta {shifts[2]:+.0f} deg); real time through pty devices and "
-        "the real drivers.",
-        "",
-        f"- outcome: **{'success' if success else 'failure'}** ({report.outcome.name}); "
-        f"lifted {lift_mm:.0f} mm, {'between' if held else 'not between'} the pads after the hold",
-        f"- correction: {rec.correction}",
-        "",
-    ]
-    if figure:
-        lines += ["![tactile maps before and after the correction](tactile-maps.png)", ""]
-    (out / "README.md").write_text("\n".join(lines), encoding="utf-8")
+    _say(f"Report: {Path(args.report) / 'README.md'}")
+    if fault is not None:
+        return EXIT_WORLD_FAULT
+    return 0 if told.success else EXIT_FAILED
