@@ -220,10 +220,18 @@ class RtuDecoder:
         return len(self._buf)
 
     def reset(self) -> int:
-        """Drop a partial frame (an idle timeout expired); returns the bytes dropped."""
+        """Drop a partial frame (an idle timeout expired, or a feed was interrupted); returns
+        the bytes dropped.
+
+        Whatever state an interrupted `feed` left (a KeyboardInterrupt can land between any
+        two steps of it), this leaves the decoder as new apart from its counters: an empty
+        buffer has no rejected candidates, so the offsets need not have been kept in step.
+        """
         dropped = len(self._buf)
         self.discarded_bytes += dropped
-        self._drop(dropped)
+        self._buf.clear()
+        self._base += dropped
+        self._rejected = set()
         return dropped
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[RtuFrame]:
@@ -268,7 +276,10 @@ class RtuDecoder:
             if not length or length > MAX_ADU_BYTES:
                 rejected.add(base + start)
             elif end <= size and end < best_end:
-                if crc16_modbus(memoryview(buf)[start:end]) == 0:
+                # A copy, not a memoryview: an interrupt (SIGTERM, Ctrl-C) inside the CRC
+                # would keep the view alive in its traceback, and while it lives the
+                # bytearray cannot shrink, so reset() and feed() would raise BufferError.
+                if crc16_modbus(buf[start:end]) == 0:
                     best_end, best_start = end, start
                 else:
                     rejected.add(base + start)  # never check this candidate's CRC again
