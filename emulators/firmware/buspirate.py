@@ -112,6 +112,11 @@ class BusPirateBridge:
     def pin_level(self, pin: str) -> bool:
         return self._latches[pin] if self._outputs[pin] else True
 
+    @property
+    def line_baud(self) -> int:
+        """The FT232's UART rate (``timing.baud``, 115200): the Bus Pirate answers no other."""
+        return self.timing.baud
+
     # -- ByteDevice ----------------------------------------------------------------------------
     def advance_to(self, now_s: float) -> None:
         self.bus.advance_to(max(now_s, self._t))

@@ -148,6 +148,11 @@ class FramedBoard:
         self.skipped_cycles = 0
         """Cycles the line could not carry since power-up (each also reported by ERROR 2)."""
 
+    @property
+    def line_baud(self) -> int:
+        """The board's UART rate (``settings.baud``, 921600 by default)."""
+        return self.settings.baud
+
     # -- hooks ----------------------------------------------------------------------------------
 
     def reset_config(self) -> None:

@@ -140,6 +140,7 @@ class ModbusRtuServer(Generic[SlaveT]):
             raise ValueError(f"baud {baud} must be positive")
         self._slaves = dict(slaves)
         self._exceptions = exceptions
+        self._baud = baud
         self._decoder = RtuDecoder(
             Role.REQUESTS, slave_ids=self._slaves, detect_unsupported=exceptions
         )
@@ -161,6 +162,11 @@ class ModbusRtuServer(Generic[SlaveT]):
     @property
     def slaves(self) -> Mapping[int, SlaveT]:
         return self._slaves
+
+    @property
+    def line_baud(self) -> int:
+        """The RS-485 line's rate (``baud``): a client at another rate reads garbage."""
+        return self._baud
 
     @property
     def discarded_bytes(self) -> int:

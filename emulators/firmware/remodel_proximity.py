@@ -191,6 +191,11 @@ class RemodelProximityFirmware:
         self._waiting_rx = False
         self._program: _Program = self._main()
 
+    @property
+    def line_baud(self) -> int:
+        """The PIC's 1 Mbaud UART (`graspio.protocols.remodel.BAUD`)."""
+        return BAUD
+
     # -- ByteDevice ------------------------------------------------------------------------------
 
     def advance_to(self, now_s: float) -> None:

@@ -125,6 +125,11 @@ class RemodelTactileFirmware:
             rows.append(tuple(values))
         return tuple(rows)
 
+    @property
+    def line_baud(self) -> int:
+        """The finger's 1 Mbaud UART (`graspio.protocols.remodel.BAUD`)."""
+        return BAUD
+
     # -- ByteDevice ------------------------------------------------------------------------------
 
     def advance_to(self, now_s: float) -> None:

@@ -101,6 +101,11 @@ class UsbIssBridge:
         self.speed_khz = 100
         self.commands = 0  # commands answered, for tests
 
+    @property
+    def line_baud(self) -> None:
+        """None: a USB CDC device, which ignores the baud rate a client sets."""
+        return None
+
     # -- observation ---------------------------------------------------------------------------
     @property
     def i2c_enabled(self) -> bool:

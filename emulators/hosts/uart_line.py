@@ -48,37 +48,17 @@ class FramingError:
 def line_baud_of(device: object) -> int | None:
     """The line rate ``device`` states (``line_baud``), or None: no UART, the baud is ignored.
 
-    Firmware that does not state ``line_baud`` yet is asked for the rate it already keeps: a
-    framed board its ``settings.baud`` (921600 by default), a REMODEL finger the protocol's
-    1 Mbaud. The USB-ISS and SLCAN adapters are USB CDC devices (baud ignored, nothing
-    garbled). A Modbus line (the Robotiq firmware) keeps its rate private and the Bus Pirate's
-    (115200) is not asked yet, as clients in the suite still open it at pyserial's 9600: their
-    hosts must be given ``baud`` until the firmware states ``line_baud``.
+    Each serial firmware states its own (issue 10): the Robotiq's Modbus line its configured
+    baud (115200 by default), the Bus Pirate 115200, framed boards their ``settings.baud``
+    (921600), REMODEL fingers 1 Mbaud; the USB-ISS and SLCAN adapters are USB CDC devices and
+    state None (or nothing): the rate a client sets is ignored and nothing is garbled.
     """
     baud = getattr(device, "line_baud", None)
-    if baud is None:
-        baud = _kept_baud(device)
     if baud is None:
         return None
     if not isinstance(baud, int) or isinstance(baud, bool) or baud <= 0:
         raise ValueError(f"{type(device).__name__}.line_baud {baud!r} must be a positive int")
     return baud
-
-
-def _kept_baud(device: object) -> int | None:
-    # Imported here: a host serving a pty need not load every firmware module.
-    from graspio.emulators.firmware.framed_board import FramedBoard  # noqa: PLC0415
-    from graspio.emulators.firmware.remodel_proximity import (  # noqa: PLC0415
-        RemodelProximityFirmware,
-    )
-    from graspio.emulators.firmware.remodel_tactile import RemodelTactileFirmware  # noqa: PLC0415
-    from graspio.protocols.remodel import BAUD  # noqa: PLC0415
-
-    if isinstance(device, FramedBoard):
-        return device.settings.baud
-    if isinstance(device, RemodelTactileFirmware | RemodelProximityFirmware):
-        return BAUD
-    return None
 
 
 def termios_speeds(fd: int) -> tuple[int, int]:

@@ -89,3 +89,25 @@ def test_a_device_states_its_rate_or_none() -> None:
     for bad in (0, -1, 1.5, True, "115200"):
         with pytest.raises(ValueError, match="line_baud"):
             line_baud_of(_States(bad))
+
+
+def test_each_serial_firmware_states_its_own_line_rate() -> None:
+    from graspio.emulators.firmware.barrett_bus import barrett_bus  # noqa: PLC0415
+    from graspio.emulators.firmware.i2c_bridges import bridge_with_sensors  # noqa: PLC0415
+    from graspio.emulators.firmware.proximity_board import proximity_board  # noqa: PLC0415
+    from graspio.emulators.firmware.remodel_proximity import remodel_proximity  # noqa: PLC0415
+    from graspio.emulators.firmware.remodel_tactile import remodel_tactile  # noqa: PLC0415
+    from graspio.emulators.firmware.robotiq import robotiq_bus  # noqa: PLC0415
+    from graspio.emulators.firmware.tactile_pads import tactile_pads  # noqa: PLC0415
+    from graspio.emulators.hosts.slcan_device import SlcanDevice  # noqa: PLC0415
+
+    assert line_baud_of(robotiq_bus("2F-85")) == 115200  # the Robotiq's default
+    assert line_baud_of(robotiq_bus("2F-85", baud=57600)) == 57600  # its configured rate
+    assert line_baud_of(bridge_with_sensors("buspirate")) == 115200
+    assert line_baud_of(bridge_with_sensors("buspirate", timing="fast")) == 115200
+    assert line_baud_of(bridge_with_sensors("usb-iss")) is None  # USB CDC: the rate is ignored
+    assert line_baud_of(proximity_board()) == 921600
+    assert line_baud_of(tactile_pads()) == 921600
+    assert line_baud_of(remodel_tactile()) == 1_000_000
+    assert line_baud_of(remodel_proximity()) == 1_000_000
+    assert line_baud_of(SlcanDevice(barrett_bus())) is None
