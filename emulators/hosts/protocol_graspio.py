@@ -18,6 +18,13 @@ bytes to ``device.receive(data, now)`` at once, and ``read``/``in_waiting`` coll
   deadline))``, so a read returns exactly at the output's release time, and a read that times out
   has moved time to its deadline. A read that could only end by itself (no timeout, no event)
   raises `SimulatedDeadlockError` instead of hanging.
+
+What the port has collected and the client not yet read is bounded, as a tty's receive buffer
+is: at most `RX_CAPACITY` bytes (64 KiB, the Linux tty layer's receive buffer limit,
+``TTYB_DEFAULT_MEM_LIMIT``, and the pty host's own bound on unread output), or the size of the
+read in progress if that is larger. Bytes that arrive past it are dropped, as a UART overrun
+loses the incoming bytes, and counted in ``dropped_bytes``. Without the bound, a client that
+polls ``in_waiting`` on a streaming device and never reads would grow the port without end.
 """
 
 from __future__ import annotations
@@ -35,7 +42,10 @@ from graspio.emulators.hosts.inprocess import (
 from graspio.emulators.hosts.uart_line import FramingError, resample
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_bytes
 
-__all__ = ["Serial"]
+__all__ = ["RX_CAPACITY", "Serial"]
+
+RX_CAPACITY = 65536
+"""Bytes a port holds that its client has not read (see the module docstring)."""
 
 
 class Serial(SerialBase):  # type: ignore[misc]
@@ -46,6 +56,8 @@ class Serial(SerialBase):  # type: ignore[misc]
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         self._endpoint: Endpoint | None = None
         self._rx = bytearray()
+        self.dropped_bytes = 0
+        """Bytes the device sent that found the port's receive buffer full (an overrun)."""
         self._cancel_read = False
         self._holds_exclusive = False
         super().__init__(*args, **kwargs)
@@ -99,7 +111,9 @@ class Serial(SerialBase):  # type: ignore[misc]
             raise EndpointUnpublishedError(f"{self._port!r}: the endpoint was unpublished")
         return endpoint
 
-    def _collect(self, endpoint: Endpoint, now: float) -> None:
+    def _collect(self, endpoint: Endpoint, now: float, room_for: int = 0) -> None:
+        """Take what the device has sent by ``now``, keeping at most `RX_CAPACITY` bytes (or
+        ``room_for``, the size of the read in progress, if larger) unread."""
         device = endpoint.device
         device.advance_to(now)
         out = device.read_output(now)
@@ -112,6 +126,10 @@ class Serial(SerialBase):  # type: ignore[misc]
                 framing_error=FramingError.NUL,
             )
         if out:
+            room = max(RX_CAPACITY, room_for) - len(self._rx)
+            if len(out) > room:
+                self.dropped_bytes += len(out) - max(room, 0)
+                out = out[: max(room, 0)]
             self._rx += out
 
     def write(self, data: bytes | bytearray | memoryview) -> int:
@@ -137,7 +155,7 @@ class Serial(SerialBase):  # type: ignore[misc]
             timeout = self._timeout
             deadline = math.inf if timeout is None else now + timeout
             while True:
-                self._collect(endpoint, now)
+                self._collect(endpoint, now, size)
                 if len(self._rx) >= size or now >= deadline:
                     break
                 if self._cancel_read:

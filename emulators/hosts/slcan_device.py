@@ -18,7 +18,15 @@
   the adapter sees only bus errors: nothing passes either way, and ``F`` reports BUS_ERROR, as on
   a real bus where nobody would acknowledge; None accepts any rate;
 - acceptance code and mask (``M``/``m``) are stored but do not filter: every frame passes, as with
-  the power-up mask 0xFFFFFFFF (SJA1000 dual-filter semantics are not emulated).
+  the power-up mask 0xFFFFFFFF (SJA1000 dual-filter semantics are not emulated);
+- what the adapter sends and the host has not collected is bounded, as its USB transmit buffer
+  is: at most ``output_capacity`` bytes (`OUTPUT_CAPACITY`, 4096), past which a line is dropped
+  whole and counted in ``dropped_output_bytes``; a dropped bus frame also counts in
+  ``dropped_frames`` and raises DATA_OVERRUN, as the adapter's overflowing FIFO does. In auto-poll
+  mode (``X1``, the default) every bus frame is pushed at once, so a host that serves the bus
+  but does not collect (an in-process port written to and never read) would otherwise grow it
+  without end. Input needs no bound of its own: the command decoder holds at most one line
+  (``max_line``) and answers each command as it ends.
 
 While closed, the bus keeps running (its nodes broadcast on their own) and its frames are drained
 and discarded, as an adapter in reset mode ignores the bus.
@@ -57,10 +65,15 @@ from graspio.protocols.slcan import (
     encode_version,
 )
 
-__all__ = ["DEFAULT_BUS_BITRATE", "SlcanDevice"]
+__all__ = ["DEFAULT_BUS_BITRATE", "OUTPUT_CAPACITY", "SlcanDevice"]
 
 DEFAULT_BUS_BITRATE = 1_000_000
 """The Barrett hand's bus (barrett-can.md §9.1)."""
+
+OUTPUT_CAPACITY = 4096
+"""Bytes the adapter keeps for a host that has not collected them: the transmit bound of every
+serial emulator (`graspio.emulators.device.DEFAULT_OUTPUT_CAPACITY`), some 130 of the longest
+lines (an extended 8-byte frame with a timestamp is 31 bytes), four times the 32-frame FIFO."""
 
 _BITRATE_TOLERANCE = 0.01
 _SETUP = (
@@ -86,9 +99,12 @@ class SlcanDevice:
         bus_bitrate: int | None = DEFAULT_BUS_BITRATE,
         fifo_frames: int = 32,
         max_line: int = MAX_LINE,
+        output_capacity: int = OUTPUT_CAPACITY,
     ) -> None:
         if fifo_frames <= 0:
             raise ValueError(f"fifo_frames {fifo_frames} must be positive")
+        if output_capacity < 1:
+            raise ValueError(f"output_capacity {output_capacity} must be at least one byte")
         self._version_reply = encode_version(version)
         self._firmware_reply = encode_version(version, firmware_only=True)
         self._serial_reply = encode_serial_number(serial)
@@ -96,6 +112,9 @@ class SlcanDevice:
         self.bus_bitrate = bus_bitrate
         self._decoder = SlcanCommandDecoder(max_line)
         self._out = bytearray()
+        self.output_capacity = output_capacity
+        self.dropped_output_bytes = 0
+        """Bytes of replies and bus lines dropped because the host had not collected enough."""
         self._fifo: deque[bytes] = deque()
         self._fifo_frames = fifo_frames
         self.bitrate: float | None = None
@@ -111,7 +130,7 @@ class SlcanDevice:
         self.frames_to_bus = 0
         self.frames_from_bus = 0
         self.dropped_frames = 0
-        """Bus frames lost to a full FIFO or to a bit-rate mismatch."""
+        """Bus frames lost to a full FIFO or transmit buffer, or to a bit-rate mismatch."""
 
     # -- ByteDevice -----------------------------------------------------------------------------
 
@@ -123,7 +142,7 @@ class SlcanDevice:
         self.can.advance_to(now_s)
         self._pull(now_s)  # frames already on the wire come out before the answers
         for command in self._decoder.feed(data):
-            self._out += self._execute(command, now_s)
+            self._send(self._execute(command, now_s))
 
     def read_output(self, now_s: float) -> bytes:
         self.can.advance_to(now_s)
@@ -135,7 +154,25 @@ class SlcanDevice:
     def next_event_s(self) -> float | None:
         return self.can.next_event_s()
 
+    @property
+    def line_baud(self) -> None:
+        """None: a USB CDC device, which ignores the baud rate a client sets."""
+        return None
+
     # -- state ----------------------------------------------------------------------------------
+
+    @property
+    def held_output_bytes(self) -> int:
+        """Bytes sent and not yet collected by the host (at most ``output_capacity``)."""
+        return len(self._out)
+
+    def _send(self, line: bytes) -> bool:
+        """Queue ``line`` for the host whole, or drop and count it if it does not fit."""
+        if len(self._out) + len(line) > self.output_capacity:
+            self.dropped_output_bytes += len(line)
+            return False
+        self._out += line
+        return True
 
     @property
     def dropped_lines(self) -> int:
@@ -163,7 +200,9 @@ class SlcanDevice:
             self.frames_from_bus += 1
             line = encode_frame(frame, self._timestamp_ms(now_s) if self.timestamps else None)
             if self.auto_poll:
-                self._out += line
+                if not self._send(line):
+                    self.flags |= StatusFlag.DATA_OVERRUN
+                    self.dropped_frames += 1
             elif len(self._fifo) < self._fifo_frames:
                 self._fifo.append(line)
             else:

@@ -28,6 +28,7 @@ from graspio.emulators.hosts.inprocess import (
     SimulatedDeadlockError,
     publishing,
 )
+from graspio.emulators.hosts.protocol_graspio import RX_CAPACITY
 from graspio.protocols.crc import crc16_modbus_bytes
 from pymodbus.client import ModbusSerialClient
 
@@ -109,6 +110,27 @@ def test_round_trip_on_the_wall_clock() -> None:
             port.write(b"ping")
             assert port.read(7) == b"OK:ping"
             assert time.monotonic() - sent_at >= 0.01  # released at its time, not before
+
+
+def test_a_client_that_never_reads_meets_a_bounded_receive_buffer() -> None:
+    # 50 writes of 4000 bytes echoed at once (200 kB) while the client only polls in_waiting:
+    # the port keeps the first RX_CAPACITY bytes, as a tty's full receive buffer does, and
+    # counts the rest; once read out, the next exchange is whole.
+    chunks = [bytes([n]) * 4000 for n in range(50)]
+    with (
+        publishing("flood", DelayedEcho()) as url,
+        serial.serial_for_url(url, timeout=ANSWER_S) as port,
+    ):
+        for chunk in chunks:
+            port.write(chunk)
+            assert port.in_waiting <= RX_CAPACITY
+        sent = b"".join(b"OK:" + c for c in chunks)
+        assert port.in_waiting == RX_CAPACITY
+        assert port.dropped_bytes == len(sent) - RX_CAPACITY
+        assert port.read(RX_CAPACITY) == sent[:RX_CAPACITY]
+        port.write(b"ping")
+        assert port.read(7) == b"OK:ping"
+        assert port.dropped_bytes == len(sent) - RX_CAPACITY
 
 
 def test_a_read_advances_simulated_time_exactly_to_the_release() -> None:

@@ -17,7 +17,7 @@ import pytest
 import serial
 from can.interfaces.slcan import slcanBus
 from graspio.emulators.hosts.pty_host import PtyHost
-from graspio.emulators.hosts.slcan_device import SlcanDevice
+from graspio.emulators.hosts.slcan_device import OUTPUT_CAPACITY, SlcanDevice
 from graspio.protocols.can_frame import CanFrame
 from graspio.protocols.slcan import MAX_LINE, StatusFlag, parse_frame
 from scripted_can import BROADCAST_ID, REPLY_IDS, REQUEST_ID, ScriptedBus, reply_due_s
@@ -119,6 +119,32 @@ def test_status_flags_report_and_clear_a_fifo_overrun() -> None:
     assert device.dropped_frames == 2
     device.receive(b"F\rF\rP\rA\rP\r", 0.05)
     assert device.read_output(0.05) == b"F08\rF00\rt54020001\rt54020002\rt54020003\rA\r\r"
+
+
+def test_a_host_that_never_collects_meets_a_bounded_transmit_buffer() -> None:
+    # Auto-poll pushes every bus frame at once; nobody collects for 5 s of a 10 kHz broadcast
+    # (50,000 frames, 500 kB of lines): the adapter keeps one buffer of them, drops the rest.
+    device = _opened(ScriptedBus(broadcast_period_s=1e-4))
+    for ms in range(1, 5001):
+        device.advance_to(ms * 1e-3)
+        assert device.held_output_bytes <= OUTPUT_CAPACITY
+    line = len(b"t54020001\r")
+    kept = OUTPUT_CAPACITY // line
+    assert device.held_output_bytes == kept * line
+    assert device.frames_from_bus >= 49_990
+    assert device.dropped_frames == device.frames_from_bus - kept
+    assert device.dropped_output_bytes == device.dropped_frames * line
+    # What was kept is the oldest, whole and in order, as a FIFO that overflowed keeps it.
+    held = device.read_output(5.0)
+    assert held.split(b"\r")[:-1] == [b"t5402%04X" % n for n in range(1, kept + 1)]
+    # Collected again, the adapter answers: F reports the overrun (and clears it), a transmit
+    # reaches the bus and its reply comes back.
+    device.receive(b"F\rF\rt00B1AA\r", 5.0)
+    answers = [s for s in device.read_output(5.0).split(b"\r") if not s.startswith(b"t540")]
+    assert answers[:3] == [b"F%02X" % StatusFlag.DATA_OVERRUN, b"F00", b"z"]
+    device.advance_to(5.01)
+    assert b"t5661AA\r" in device.read_output(5.01)
+    assert device.held_output_bytes == 0
 
 
 def test_poll_is_an_error_while_auto_poll_is_on() -> None:
