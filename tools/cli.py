@@ -87,7 +87,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         prog="graspio",
         description="Drivers and faithful emulators for the sensors and hands robots grasp with.",
         epilog="Exit status: 0 done, 1 failed, 2 usage error, 3 a benchmark missed its target, "
-        "130 interrupted.",
+        "4 the demo's world faulted, 130 interrupted.",
         parents=[global_options()],
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
