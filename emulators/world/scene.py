@@ -43,12 +43,15 @@ from pathlib import Path
 from typing import Any
 
 from graspio.emulators.world.objects import ObjectSpec, Part
+from graspio.protocols.errors import GraspioError
 
 SCENE_NAMES = ("paper000", "paper002-bench", "paper002-lifted", "paper003", "calibration-card")
 
 
-class SceneError(ValueError):
-    """A scene file that cannot be used: unknown name, bad TOML, a missing or wrong field."""
+class SceneError(GraspioError, ValueError):
+    """A scene file that cannot be used: unknown name, bad TOML, a missing or wrong field, a
+    value past the scene's limits. In graspio's error tree, and still a ValueError (a bad
+    argument) for callers that catch that."""
 
 
 @dataclass(frozen=True, slots=True)
