@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+from graspio.protocols import checks
 from graspio.protocols.errors import CommandRangeError, FrameError
 
 DEFAULT_ADDRESS = 0x29  # 7-bit; 0x52 / 0x53 on the wire (§1.1)
@@ -179,8 +180,7 @@ class RangeStatus(IntEnum):
 
 def range_status_byte(status: int, ready: bool) -> int:
     """RESULT__RANGE_STATUS from an error code and the device-ready bit."""
-    if not 0 <= status <= 0x0F:
-        raise CommandRangeError(f"range status {status} is outside 0..15")
+    status = checks.integral_in_range("range status", status, 0, 0x0F)
     return status << 4 | int(ready)
 
 
@@ -198,8 +198,7 @@ def new_sample_ready(interrupt_status: int) -> bool:
 # ---- index encoding (§1.1) -------------------------------------------------------------------
 def encode_index(register: int) -> bytes:
     """The 16-bit register index, most significant byte first."""
-    if not 0 <= register <= 0xFFFF:
-        raise CommandRangeError(f"register index {register:#x} is outside 0..0xFFFF")
+    register = checks.integral_in_range("register index", register, 0, 0xFFFF)
     return bytes((register >> 8, register & 0xFF))
 
 
@@ -212,10 +211,9 @@ def decode_index(data: bytes) -> int:
 
 def encode_value(value: int, width: int) -> bytes:
     """A register value of ``width`` bits, big-endian."""
-    if width not in (8, 16, 32):
-        raise CommandRangeError(f"register width {width} is not 8, 16 or 32")
-    if not 0 <= value < 1 << width:
-        raise CommandRangeError(f"value {value} does not fit {width} bits")
+    if isinstance(width, bool) or width not in (8, 16, 32):
+        raise CommandRangeError(f"register width {width!r} is not 8, 16 or 32")
+    value = checks.integral_in_range(f"{width}-bit register value", value, 0, (1 << width) - 1)
     return value.to_bytes(width // 8, "big")
 
 
@@ -232,10 +230,11 @@ def write_message(register: int, data: bytes) -> bytes:
 
 
 def address_register_value(new_address: int) -> int:
-    """The byte for I2C_SLAVE__DEVICE_ADDRESS: a 7-bit address (Pololu's convention, §1.2)."""
-    if not 0 <= new_address <= ADDRESS_MASK:
-        raise CommandRangeError(f"I2C address {new_address:#x} is not 7-bit")
-    return new_address
+    """The byte for I2C_SLAVE__DEVICE_ADDRESS: a 7-bit address (Pololu's convention, §1.2).
+
+    Any 7-bit value is encodable (the REMODEL firmware gives its sensors 0x00-0x06); which
+    addresses a host may hand a chip is the driver's rule (`checks.i2c_address`)."""
+    return checks.integral_in_range("I2C address", new_address, 0, ADDRESS_MASK)
 
 
 def address_from_register(value: int) -> int:
@@ -243,9 +242,17 @@ def address_from_register(value: int) -> int:
     return value & ADDRESS_MASK
 
 
+INTERMEASUREMENT_PERIOD_RANGE_S = (0.01, 2.55)
+"""Periods SYSRANGE__INTERMEASUREMENT_PERIOD can hold: codes 0..254 (§1.4)."""
+
+
 def intermeasurement_code(period_s: float) -> int:
     """SYSRANGE__INTERMEASUREMENT_PERIOD for ``period_s``: period = (code + 1) x 10 ms (§1.4,
-    Pololu's convention), clamped to 0..254."""
+    Pololu's convention), rounded to the nearest 10 ms step. A period outside 10..2550 ms is
+    refused rather than clamped: a caller asking for 10 s would otherwise range every 2.55 s
+    without knowing it."""
+    low, high = INTERMEASUREMENT_PERIOD_RANGE_S
+    period_s = checks.finite_in_range("intermeasurement period", period_s, low, high, unit="s")
     return max(0, min(254, round(period_s * 100.0) - 1))
 
 

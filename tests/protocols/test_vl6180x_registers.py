@@ -4,6 +4,9 @@ derived from the module under test."""
 
 from __future__ import annotations
 
+import re
+from typing import Any
+
 import pytest
 from graspio.protocols import vl6180x
 from graspio.protocols.errors import CommandRangeError, FrameError
@@ -179,5 +182,53 @@ def test_address_register_keeps_bits_6_to_0() -> None:
 def test_intermeasurement_period() -> None:
     assert vl6180x.intermeasurement_code(0.1) == 9  # 100 ms, AN4545's optional 0x01B = 09
     assert vl6180x.intermeasurement_code(0.01) == 0
-    assert vl6180x.intermeasurement_code(10.0) == 254
+    assert vl6180x.intermeasurement_code(2.55) == 254
+    assert vl6180x.intermeasurement_code(0.104) == 9  # the nearest 10 ms step
     assert vl6180x.intermeasurement_period_s(9) == pytest.approx(0.1)
+
+
+HOSTILE = [float("nan"), float("inf"), -float("inf"), 41.5, 41.0, True, None, "41", 1 + 0j]
+
+
+@pytest.mark.parametrize("value", HOSTILE, ids=repr)
+@pytest.mark.parametrize(
+    "encode",
+    [
+        vl6180x.encode_index,
+        vl6180x.address_register_value,
+        lambda value: vl6180x.encode_value(value, 8),
+        lambda value: vl6180x.range_status_byte(value, True),
+        lambda value: vl6180x.write_message(value, b"\x01"),
+    ],
+    ids=["encode_index", "address_register_value", "encode_value", "range_status", "write"],
+)
+def test_hostile_numbers_are_refused_with_a_clean_message(encode: Any, value: object) -> None:
+    """NaN once failed while formatting its own error (``{nan:#x}``); a fraction reached
+    ``int.to_bytes``. Each is a CommandRangeError whose message names the value as given."""
+    with pytest.raises(CommandRangeError) as refused:
+        encode(value)
+    assert repr(value) in str(refused.value)
+
+
+@pytest.mark.parametrize("period_s", [float("nan"), float("inf"), 0.0, 0.004, 2.6, 10.0, -1.0])
+def test_an_intermeasurement_period_it_cannot_hold_is_refused_not_clamped(period_s: float) -> None:
+    with pytest.raises(CommandRangeError, match=re.escape("0.01..2.55 s")):
+        vl6180x.intermeasurement_code(period_s)
+
+
+@pytest.mark.parametrize("period_s", [True, None, "0.1"])
+def test_an_intermeasurement_period_that_is_no_number_is_refused(period_s: object) -> None:
+    with pytest.raises(CommandRangeError):
+        vl6180x.intermeasurement_code(period_s)  # type: ignore[arg-type]
+
+
+def test_register_values_and_addresses_at_their_bounds() -> None:
+    assert vl6180x.encode_index(0xFFFF) == b"\xff\xff"
+    assert vl6180x.address_register_value(0x7F) == 0x7F
+    assert vl6180x.address_register_value(0x00) == 0x00  # REMODEL's first sensor (bits 6:0)
+    assert vl6180x.encode_value(0xFFFF_FFFF, 32) == b"\xff\xff\xff\xff"
+    for refused in (-1, 0x10000):
+        with pytest.raises(CommandRangeError):
+            vl6180x.encode_index(refused)
+    with pytest.raises(CommandRangeError):
+        vl6180x.encode_value(1 << 32, 32)
