@@ -30,7 +30,7 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
     )
     _seed(proximity)
     add_common(proximity)
-    proximity.set_defaults(run=_runner("proximity"))
+    proximity.set_defaults(run=_runner("proximity"), usage_parser=proximity)
 
     pads = devices.add_parser(
         "tactile-pads", help="11 x 11 tactile pad controller (paper 003), framed stream"
@@ -44,7 +44,7 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
     )
     _seed(pads)
     add_common(pads)
-    pads.set_defaults(run=_runner("tactile_pads_device"))
+    pads.set_defaults(run=_runner("tactile_pads_device"), usage_parser=pads)
 
     tactile = devices.add_parser("remodel-tactile", help="REMODEL 5 x 5 tactile finger (paper 002)")
     tactile.add_argument(
@@ -55,7 +55,7 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
     )
     _seed(tactile)
     add_common(tactile)
-    tactile.set_defaults(run=_runner("remodel_tactile_device"))
+    tactile.set_defaults(run=_runner("remodel_tactile_device"), usage_parser=tactile)
 
     remote = devices.add_parser(
         "remodel-proximity", help="REMODEL proximity finger: VL6180X sensors behind its PIC"
@@ -70,7 +70,7 @@ def add_parsers(devices: Any, add_common: Callable[[argparse.ArgumentParser], No
     _target(remote)
     _seed(remote)
     add_common(remote)
-    remote.set_defaults(run=_runner("remodel_proximity_device"))
+    remote.set_defaults(run=_runner("remodel_proximity_device"), usage_parser=remote)
 
     for kind, text in (("buspirate", "Bus Pirate v3/v4"), ("usb-iss", "Devantech USB-ISS")):
         bridge = devices.add_parser(kind, help=f"{text} I2C bridge with VL6180X sensors behind it")
@@ -127,6 +127,6 @@ def _runner(name: str) -> Callable[..., int]:
             device = build(args, time.monotonic())
         except CommandRangeError as exc:
             raise SystemExit(f"graspio emulate {args.device}: {exc}") from exc
-        return serve(device, args.link)
+        return serve(device, args.link, parser=args.usage_parser)
 
     return run
