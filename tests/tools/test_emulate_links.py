@@ -30,7 +30,7 @@ def _answers(port_path: str | Path) -> bool:
     """One Modbus exchange at the Robotiq's 115200 baud: a whole, valid reply."""
     with serial.Serial(str(port_path), 115200, timeout=ANSWER_S) as port:
         port.write(_fc03())
-        reply = port.read(11)
+        reply: bytes = port.read(11)
     return reply[:3] == b"\x09\x03\x06" and crc16_modbus_bytes(reply[:-2]) == reply[-2:]
 
 
