@@ -250,8 +250,11 @@ class RobotiqGripper:
         return self.move_mm(0.0, speed_mm_s, force_n, wait=wait)
 
     def tighten(self, force_n: float) -> GripperState:
-        """Raise the force limit on a held object: the jaws push on (rFR rises, rPR kept)."""
-        rFR = self.model.n_to_force(checked_force_n(self.model, force_n, self.default_force_n))
+        """Raise the force limit on a held object: the jaws push on (rFR rises, rPR kept).
+
+        ``force_n`` has no default: tightening to the default force would silently loosen a
+        grip made with a higher one, so None is refused like any other non-number."""
+        rFR = self.model.n_to_force(checked_force_n(self.model, force_n, None))
         status, _ = self._fresh_status_for_motion()
         if not status.gGTO or status.gPR != self._command.rPR:
             raise LifecycleError("tighten() needs a move in progress or finished on an object")

@@ -79,9 +79,10 @@ def checked_speed_mm_s(model: ModelSpec, value: object, default: float) -> float
     return checks.finite_in_range(f"speed ({model.name})", value, low, high, unit="mm/s")
 
 
-def checked_force_n(model: ModelSpec, value: object, default: float) -> float:
-    """A force limit (N) checked finite and within the model's range; None: ``default``."""
-    if value is None:
+def checked_force_n(model: ModelSpec, value: object, default: float | None) -> float:
+    """A force limit (N) checked finite and within the model's range; None: ``default``, or
+    refused where there is no default (``default=None``: a force the caller must name)."""
+    if value is None and default is not None:
         return default
     low, high = model.force_n
     return checks.finite_in_range(f"force ({model.name})", value, low, high, unit="N")
