@@ -10,8 +10,9 @@ With one device the single-device contract holds (tools/emulate.py ``serve``): t
 the ``--link`` path) is the first line of standard output. With several, each device's path is
 printed on its own line in the order named, and ``--link`` names an existing folder in which each
 device's link is ``FOLDER/DEVICE``. Logs go to standard error. SIGINT or SIGTERM closes the group
-(removing the links) and the world, and the daemon exits 0. Bad arguments exit 2, as argparse's
-do: a device the scene's hand does not feed, an unknown scene, ``--link`` not a folder.
+(removing the links) and the world, and the daemon exits 0; a signal while the world is still
+being built cancels the build and ends it the same way. Bad arguments exit 2, as argparse's do:
+a device the scene's hand does not feed, an unknown scene, ``--link`` not a folder or refused.
 
 argparse subcommands take one device name, so ``graspio`` routes an ``emulate`` command line that
 carries ``--world`` here (`world_argv`) before its normal subparsers see it.
@@ -110,7 +111,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     """Build the world, serve the devices until SIGINT/SIGTERM, then close everything."""
     # Imported here: the world imports pybullet, which no other graspio command needs.
     from graspio.emulators.hosts.pty_host import PtyGroup, PtyHost  # noqa: PLC0415
-    from graspio.emulators.world.build import build_world  # noqa: PLC0415
+    from graspio.emulators.hosts.pty_link import LinkRefusedError  # noqa: PLC0415
+    from graspio.emulators.world.build import BuildCancelledError, build_world  # noqa: PLC0415
     from graspio.emulators.world.realtime import RealtimeStepper  # noqa: PLC0415
     from graspio.emulators.world.scene import SceneError, load_scene  # noqa: PLC0415
     from graspio.tools.world_devices import build_device  # noqa: PLC0415
@@ -122,11 +124,16 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except SceneError as err:
         parser.error(str(err))
     seed = scene.seed if args.seed is None else args.seed
-    # Signals are taken from here on: one that comes while the world is built ends the serving
-    # as soon as it starts, cleanly, instead of killing the process half set up.
+    # Signals are taken from here on: one that comes while the world is built cancels the
+    # build (checked between bodies, wire segments and settle slices) and the daemon ends 0, as
+    # it does when signalled while serving, instead of building on for minutes or dying half
+    # set up.
     with stop_on_signals() as stop, contextlib.ExitStack() as stack:
+        log.debug("building world %s (a signal from now on cancels the build)", scene.name)
         try:
-            built = stack.enter_context(build_world(scene, start_s=time.monotonic()))
+            built = stack.enter_context(build_world(scene, start_s=time.monotonic(), cancel=stop))
+        except BuildCancelledError:
+            return 0  # the signal handler has logged it; nothing else to say
         except SceneError as err:
             parser.error(str(err))
         fed = built.devices()
@@ -152,14 +159,19 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             ]
         except SceneError as err:
             parser.error(str(err))
+        # Every device is held to the world's time and advanced before each physics step
+        # (RealtimeStepper.sync), so a late loop never runs firmware ticks against physics it
+        # has not stepped yet: the stepper comes first, the hosts serve what it returns.
+        stepper = RealtimeStepper(built.world)
         try:
             hosts = [
-                stack.enter_context(PtyHost(device, link=link))
+                stack.enter_context(PtyHost(stepper.sync(device), link=link))
                 for device, link in zip(devices, links, strict=True)
             ]
+        except LinkRefusedError as err:
+            parser.error(f"--link: {err}")
         except OSError as err:
             parser.error(f"cannot serve on a pty: {err}")
-        stepper = RealtimeStepper(built.world)
         failed = threading.Event()
 
         def tick() -> float:

@@ -62,9 +62,10 @@ def served() -> Iterator[Served]:
         now = time.monotonic()
         bus = barrett_bus(timing="fast", plant=built.plant("barrett"), start_s=now)
         board = proximity_board(plant=built.plant("proximity"), timing="fast", start_s=now)
-        barrett_host = stack.enter_context(PtyHost(SlcanDevice(bus)))
-        proximity_host = stack.enter_context(PtyHost(board))
+        # Held to the world's time and advanced before each physics step, as the daemon does.
         stepper = RealtimeStepper(built.world)
+        barrett_host = stack.enter_context(PtyHost(stepper.sync(SlcanDevice(bus))))
+        proximity_host = stack.enter_context(PtyHost(stepper.sync(board)))
         group = stack.enter_context(PtyGroup([barrett_host, proximity_host], tick=stepper.tick))
         stepper.wake = group.wake
         group.start()

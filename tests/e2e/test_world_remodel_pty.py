@@ -40,8 +40,10 @@ def stack() -> Iterator[ExitStack]:
 
 def _serve(stack: ExitStack, built: BuiltWorld, devices: list[ByteDevice]) -> list[str]:
     """Serve ``devices`` on ptys beside the world; returns their paths."""
-    hosts = [stack.enter_context(PtyHost(device)) for device in devices]
-    group = stack.enter_context(PtyGroup(hosts, tick=RealtimeStepper(built.world).tick))
+    # Held to the world's time and advanced before each physics step, as the daemon does.
+    stepper = RealtimeStepper(built.world)
+    hosts = [stack.enter_context(PtyHost(stepper.sync(device))) for device in devices]
+    group = stack.enter_context(PtyGroup(hosts, tick=stepper.tick))
     group.start()
     return [host.path for host in hosts]
 

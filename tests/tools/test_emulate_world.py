@@ -249,7 +249,8 @@ def test_the_arm_moves_the_wrist_of_a_realtime_world_from_another_thread() -> No
             seed=0,
         )
         stepper = RealtimeStepper(built.world)
-        with PtyGroup([PtyHost(device)], name="test-world", tick=stepper.tick) as group:
+        host = PtyHost(stepper.sync(device))  # held to the world's time, as the daemon does
+        with PtyGroup([host], name="test-world", tick=stepper.tick) as group:
             stepper.wake = group.wake
             group.start()
             on_world = _Recorded(stepper)
@@ -258,7 +259,7 @@ def test_the_arm_moves_the_wrist_of_a_realtime_world_from_another_thread() -> No
             arm.activate()
             before = arm.update().pose.position_m
             after = arm.move_relative((0.0, 0.0, -0.02), frame=Frame.TOOL)
-            assert not after.moving
+            assert after is not None and not after.moving
             moved = _distance(before, arm.update().pose.position_m)
             assert moved == pytest.approx(0.020, abs=0.001)
             # The gripper on the same loop still answers while the world runs.
@@ -268,3 +269,48 @@ def test_the_arm_moves_the_wrist_of_a_realtime_world_from_another_thread() -> No
         main = threading.get_ident()
         assert len(on_world.threads) == 1 and main not in on_world.threads
         assert stepping == on_world.threads  # arm calls ran on the thread that steps the world
+
+
+def _large_scene(path: Path) -> None:
+    """A legal scene slow to build (100 overlapping balls, two 1.5 m wires of 200 segments:
+    about 20 s here) with the 2F-85 feeding a Robotiq."""
+    lines = ['name = "large"', "[hand]", 'model = "2f-85"', "position_mm = [-150, -240, 160]"]
+    lines += ["rpy_deg = [180, 0, 0]", "[devices.robotiq]", 'model = "2F-85"']
+    for i in range(100):
+        lines += ["[[object]]", f'name = "ball{i}"', "mass_kg = 0.05", "position_mm = [0, 0, 30]"]
+        lines += ["[[object.part]]", 'shape = "sphere"', "size_mm = [40]"]
+    for i in range(2):
+        lines += ["[[wire]]", f'name = "wire{i}"', "length_mm = 1500", "segments = 200"]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.slow
+def test_sigterm_during_a_world_build_ends_it_at_once_and_cleanly(tmp_path: Path) -> None:
+    scene = tmp_path / "large.toml"
+    _large_scene(scene)
+    # -v: the daemon says (debug) when its build begins, with its signal handlers in place.
+    process = subprocess.Popen(
+        [*GRASPIO, "-v", "emulate", "robotiq", "--world", str(scene)],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert process.stderr is not None
+        said = [process.stderr.readline()]  # the scene is read within seconds
+        while said[-1] and "building world large" not in said[-1]:
+            said.append(process.stderr.readline())  # other debug lines first, if any
+        assert said[-1], f"the daemon ended before its build: {said}"
+        time.sleep(0.5)  # into the build, which takes many seconds more
+        assert process.poll() is None
+        process.send_signal(signal.SIGTERM)
+        out, err = process.communicate(timeout=2.0)  # the issue's bound
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, err
+    assert out == ""  # no port was ever served
+    assert "Traceback" not in err
+    assert err.strip().splitlines() == ["graspio INFO graspio.emulate: signal 15: shutting down"]
