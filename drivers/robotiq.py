@@ -251,9 +251,7 @@ class RobotiqGripper:
 
     def tighten(self, force_n: float) -> GripperState:
         """Raise the force limit on a held object: the jaws push on (rFR rises, rPR kept).
-
-        ``force_n`` has no default: tightening to the default force would silently loosen a
-        grip made with a higher one, so None is refused like any other non-number."""
+        ``force_n`` has no default (None is refused): the default could loosen a firm grip."""
         rFR = self.model.n_to_force(checked_force_n(self.model, force_n, None))
         status, _ = self._fresh_status_for_motion()
         if not status.gGTO or status.gPR != self._command.rPR:
