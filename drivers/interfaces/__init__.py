@@ -2,7 +2,7 @@
 
 Each kind of device has one `typing.Protocol` and value types with units in their field names,
 one module per kind (core, gripper, hand, arm, i2c,
-streams, ranging), all re-exported here. Concrete
+streams, ranging, kinematics and one kinematics module per hand), all re-exported here. Concrete
 drivers satisfy them structurally; control imports only this package and
 `graspio.drivers.errors`, so it runs the same on emulated and real ports.
 
@@ -34,6 +34,10 @@ from graspio.drivers.interfaces.hand import (
 from graspio.drivers.interfaces.i2c import (
     I2CBus,
 )
+from graspio.drivers.interfaces.kinematics import Frame3, HandKinematics, JawOpening
+from graspio.drivers.interfaces.kinematics_2f85 import Robotiq2F85Kinematics
+from graspio.drivers.interfaces.kinematics_bh8280 import BH8280Joints, BH8280Kinematics
+from graspio.drivers.interfaces.kinematics_hande import HandEKinematics
 from graspio.drivers.interfaces.ranging import (
     RangeReading,
     RangeSensor,
@@ -60,17 +64,23 @@ __all__ = [
     "Arm",
     "ArmLimits",
     "ArmState",
+    "BH8280Joints",
+    "BH8280Kinematics",
     "Clock",
     "FaultInfo",
     "FingerState",
     "Frame",
+    "Frame3",
     "Gripper",
     "GripperMotion",
     "GripperState",
     "Hand",
     "HandDigit",
+    "HandEKinematics",
+    "HandKinematics",
     "HandState",
     "I2CBus",
+    "JawOpening",
     "Lifecycle",
     "LifecycleState",
     "MoveOutcome",
@@ -86,6 +96,7 @@ __all__ = [
     "RemodelRange",
     "RemodelRangeStatus",
     "RemodelTactileSample",
+    "Robotiq2F85Kinematics",
     "SpreadState",
     "StreamStats",
     "TactilePad",
