@@ -70,8 +70,8 @@ class WorldLag:
 class WorldTimedDevice:
     """A `ByteDevice` held to the world's time: its host never runs it past the physics it
     reads (see the module docstring). Bytes that arrive while the world is behind are taken at
-    the world's time, so the firmware sees them in the same order against the physics as in
-    lock-step; output falls due on the host's clock as before."""
+    the world's time and output falls due by the world's time, so the firmware sees and answers
+    them in the same order against the physics as in lock-step."""
 
     def __init__(self, device: ByteDevice, world: World) -> None:
         self.device = device
@@ -87,7 +87,10 @@ class WorldTimedDevice:
         self.device.receive(data, self._now(now_s))
 
     def read_output(self, now_s: float) -> bytes:
-        return self.device.read_output(now_s)
+        # Some firmware advances itself to the time it is asked at (the SLCAN adapter, the
+        # REMODEL boards): it is asked at the world's time too, so output falls due as the
+        # world reaches it (within a step of the host's clock).
+        return self.device.read_output(self._now(now_s))
 
     def next_event_s(self) -> float | None:
         return self.device.next_event_s()

@@ -28,6 +28,7 @@ class RecordingDevice:
         self.received.append(now_s)
 
     def read_output(self, now_s: float) -> bytes:
+        self.times.append(now_s)  # some firmware advances itself here (SLCAN, REMODEL)
         return b""
 
     def next_event_s(self) -> float | None:
@@ -60,6 +61,7 @@ def test_a_synced_device_is_advanced_before_every_step_and_never_past_the_world(
             # What the host then does with the device: advance it to its own (late) clock.
             served.advance_to(clock.t)
             served.receive(b"x", clock.t)
+            served.read_output(clock.t)
             assert device.times[-1] <= world.t_s + 1e-12
             assert device.received[-1] <= world.t_s + 1e-12
         # Before every physics step the device was brought to that step's time, as in lock-step.
