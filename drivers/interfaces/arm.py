@@ -72,18 +72,30 @@ class ArmState:
     linear_velocity_m_s: Vector3
     angular_velocity_rad_s: Vector3
     moving: bool
+    """A commanded motion (pose move or twist) is running. When it has just ended, the wrist
+    may still be coming to rest behind its trajectory: ask a wait for ``settle_s``."""
 
 
 class Arm(Lifecycle, Protocol):
-    """A wrist moved in Cartesian space. Moves block until done (or their bounded timeout) and
-    return the final state; an out-of-range speed or a target outside the workspace raises
-    `CommandRangeError` before anything moves."""
+    """A wrist moved in Cartesian space.
+
+    Pose moves (`move_to`, `move_relative`) block by default until the motion ends (or their
+    bounded ``timeout_s``) and return the state then; with ``wait=False`` they start the motion
+    and return None at once, and `update` (``moving``) or `wait_for_motion` tell when it ends.
+    A twist (`move_twist`) holds until it is replaced or its deadline passes, when the wrist
+    stops by itself, so a host that goes silent never leaves the arm moving. A new motion
+    replaces the one in progress, starting from where the wrist is commanded to be. No motion
+    waits for the wrist to come to rest after its trajectory unless asked (``settle_s``).
+
+    Every number is checked before anything moves: a speed outside the limits, a target (or a
+    twist's reach by its deadline) outside the workspace, a NaN, raise `CommandRangeError`;
+    motion before activation raises `NotActiveError`."""
 
     @property
     def limits(self) -> ArmLimits: ...
 
     def update(self) -> ArmState:
-        """Read the wrist's pose and velocity and return the snapshot."""
+        """Read the wrist's pose and velocity and return the snapshot (no motion started)."""
         ...
 
     def move_to(
@@ -92,9 +104,13 @@ class Arm(Lifecycle, Protocol):
         *,
         speed_m_s: float | None = None,
         angular_speed_rad_s: float | None = None,
+        wait: bool = True,
         timeout_s: float | None = None,
-    ) -> ArmState:
-        """Move in a straight line (and a uniform rotation) to ``pose``."""
+        settle_s: float = 0.0,
+    ) -> ArmState | None:
+        """Move in a straight line (and a uniform rotation) to ``pose``. With ``wait``: bounded
+        by ``timeout_s`` (default: the trajectory's time and a second), then ``settle_s`` more,
+        and the state returned; without, None at once."""
         ...
 
     def move_relative(
@@ -105,10 +121,26 @@ class Arm(Lifecycle, Protocol):
         frame: Frame = Frame.TOOL,
         speed_m_s: float | None = None,
         angular_speed_rad_s: float | None = None,
+        wait: bool = True,
         timeout_s: float | None = None,
-    ) -> ArmState:
-        """Move by an offset from the present pose, in ``frame``; a rotation turns about the
-        tool frame's origin."""
+        settle_s: float = 0.0,
+    ) -> ArmState | None:
+        """Move by an offset from the commanded pose, in ``frame``; a rotation turns about the
+        tool frame's origin. ``wait``, ``timeout_s`` and ``settle_s`` as for `move_to`."""
+        ...
+
+    def move_twist(
+        self,
+        linear_m_s: Vector3,
+        angular_rad_s: Vector3 = (0.0, 0.0, 0.0),
+        *,
+        deadline_s: float,
+        frame: Frame = Frame.BASE,
+    ) -> None:
+        """Start a constant twist (a tool-frame twist is turned into the base frame now) and
+        return at once. It holds until the next motion command replaces it or until
+        ``deadline_s`` seconds from now, when the wrist stops where the twist took it; renew it
+        (call again) before then to keep moving."""
         ...
 
     def move_velocity(
@@ -118,8 +150,16 @@ class Arm(Lifecycle, Protocol):
         *,
         duration_s: float,
         frame: Frame = Frame.BASE,
+        settle_s: float = 0.0,
     ) -> ArmState:
-        """Move at a constant twist for ``duration_s``, then stop."""
+        """Move at a constant twist for ``duration_s``, then stop; blocks until then (and
+        ``settle_s`` more) and returns the state."""
+        ...
+
+    def wait_for_motion(self, timeout_s: float | None = None, *, settle_s: float = 0.0) -> ArmState:
+        """Wait until the present motion ends (at once when none runs), then ``settle_s``
+        more; bounded by ``timeout_s`` (default: the motion's remaining time and a second). On
+        timeout the wrist is stopped and `DeviceTimeoutError` raised."""
         ...
 
     def stop(self) -> None:

@@ -5,8 +5,10 @@ The hand is a free body held by a fixed constraint at its tool frame; before eac
 constraint's target moves along the commanded trajectory, so the hand goes where the arm would
 take it and still feels contacts. Pose moves follow a straight line with a trapezoidal speed
 profile (speed and acceleration limits) and a uniform slerp of the orientation over the same time;
-velocity moves hold a constant twist for a duration. The constraint force is what a wrist F/T
-sensor measures (`wrench_n`). tools adapts this class to `drivers.interfaces.Arm`.
+a twist holds a constant velocity until it is replaced or its deadline (in world time) passes,
+and the step that crosses the deadline ends it there, so a host that stops renewing it cannot
+leave the wrist moving for more than one physics step past it. The constraint force is what a
+wrist F/T sensor measures (`wrench_n`). tools adapts this class to `drivers.interfaces.Arm`.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class _Twist:
     linear: np.ndarray
     angular: np.ndarray
     duration: float
+    """From ``t0`` to the deadline (s of world time)."""
 
 
 def _trapezoid(length: float, v_max: float, a_max: float) -> tuple[float, float, float]:
@@ -238,18 +241,23 @@ class SimWrist:
         return duration
 
     def move_twist(
-        self, linear_m_s: Sequence[float], angular_rad_s: Sequence[float], *, duration_s: float
-    ) -> None:
-        if duration_s < 0:
-            raise ValueError("duration must not be negative")
+        self, linear_m_s: Sequence[float], angular_rad_s: Sequence[float], *, deadline_s: float
+    ) -> float:
+        """Hold a constant twist (base frame, m/s and rad/s) from the present target until
+        ``deadline_s`` (world time) or the next command; returns how long it will hold (s)."""
+        if not math.isfinite(deadline_s):
+            raise ValueError("a twist needs a finite deadline")
+        t0 = self.world.t_s
+        duration = max(deadline_s - t0, 0.0)
         self._motion = _Twist(
-            self.world.t_s,
+            t0,
             self._target_p.copy(),
             self._target_q,
             np.asarray(linear_m_s, dtype=float),
             np.asarray(angular_rad_s, dtype=float),
-            duration_s,
+            duration,
         )
+        return duration
 
     def stop(self) -> None:
         """Hold where the wrist is commanded to be now."""

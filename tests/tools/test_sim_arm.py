@@ -1,5 +1,7 @@
-"""The simulated wrist behind the Arm interface, in lock-step: moves land where asked, in the
-frame asked, and a command outside the arm's limits is refused before anything moves."""
+"""The simulated wrist behind the Arm interface: moves land where asked, in the frame asked, with
+no settle time unless asked; a move started without waiting runs on while other devices are
+read (lock-step) or while the host polls (real time); a twist lapses at its deadline unless
+renewed; a command outside the arm's limits is refused before anything moves."""
 
 from __future__ import annotations
 
@@ -8,7 +10,12 @@ import math
 from collections.abc import Iterator
 
 import pytest
-from graspio.drivers.errors import CommandRangeError, LifecycleError, NotActiveError
+from graspio.drivers.errors import (
+    CommandRangeError,
+    DeviceTimeoutError,
+    LifecycleError,
+    NotActiveError,
+)
 from graspio.drivers.interfaces import Arm, Frame, LifecycleState, Pose
 from graspio.emulators.world.scene import parse_scene
 from graspio.tools.lockstep import LockstepRig, lockstep_rig
@@ -40,6 +47,11 @@ def test_the_adapter_is_an_arm_with_a_lifecycle(rig: LockstepRig) -> None:
     assert arm.lifecycle_state is LifecycleState.CLOSED
     with pytest.raises(NotActiveError):
         arm.move_relative((0.0, 0.0, 0.01))
+    with pytest.raises(NotActiveError):
+        arm.move_relative((0.0, 0.0, 0.01), wait=False)
+    with pytest.raises(NotActiveError):
+        arm.move_twist((0.01, 0.0, 0.0), deadline_s=0.1)
+    assert not arm.update().moving
     with pytest.raises(LifecycleError):
         arm.activate()  # not open yet
     arm.open()
@@ -53,13 +65,96 @@ def test_a_pose_move_lands_on_the_pose_and_takes_the_trapezoid_time(rig: Lockste
     arm = _active(rig)
     start = rig.clock.now()
     target = Pose((0.1, -0.05, 0.25), (math.pi, 0.0, 0.3))
-    state = arm.move_to(target, speed_m_s=0.1)
+    state = arm.move_to(target, speed_m_s=0.1, settle_s=0.05)
     elapsed = rig.clock.now() - start
+    assert state is not None
     assert state.pose.position_m == pytest.approx(target.position_m, abs=5e-4)
     assert state.pose.rpy_rad[2] == pytest.approx(0.3, abs=2e-3)
     assert not state.moving
     distance = math.dist((0, 0, 0.3), target.position_m)
-    assert elapsed >= distance / 0.1  # never faster than the speed limit
+    assert elapsed >= distance / 0.1 + 0.05  # never faster than the speed limit, then the rest
+
+
+def test_a_blocking_move_returns_when_its_trajectory_ends_with_no_settle(rig: LockstepRig) -> None:
+    arm = _active(rig)
+    wrist = rig.built.hand.wrist  # type: ignore[union-attr]
+    dt = rig.built.world.config.physics_hz ** -1
+    # 30 mm at 0.1 m/s and 1 m/s^2: 0.3 s cruising plus 0.1 s of ramps.
+    z0 = wrist.target[0][2]
+    start = rig.clock.now()
+    state = arm.move_relative((0.0, 0.0, 0.03), frame=Frame.BASE, speed_m_s=0.1)
+    elapsed = rig.clock.now() - start
+    assert state is not None and not state.moving
+    assert 0.4 - 1e-9 <= elapsed <= 0.4 + 2 * dt  # the trajectory's time, no fixed 50 ms after
+    assert wrist.target[0][2] == pytest.approx(z0 + 0.03, abs=1e-9)
+    assert state.pose.position_m[2] == pytest.approx(z0 + 0.03, abs=1e-3)  # just behind, not at rest
+
+
+def test_a_move_started_without_waiting_runs_on_and_can_be_polled_or_waited(
+    rig: LockstepRig,
+) -> None:
+    arm = _active(rig)
+    start = rig.clock.now()
+    assert arm.move_relative((0.0, 0.0, 0.04), frame=Frame.BASE, wait=False) is None
+    assert rig.clock.now() == start  # returned at once: no simulated time passed
+    heights = []
+    while (state := arm.update()).moving:
+        heights.append(state.pose.position_m[2])
+        rig.clock.sleep(0.05)
+        assert rig.clock.now() - start < 2.0
+    assert len(heights) >= 5
+    assert all(b > a for a, b in itertools.pairwise(heights))  # rising between the reads
+    assert state.pose.position_m[2] == pytest.approx(0.34, abs=1e-3)
+    # A second move, then waited for: the wait returns at its end.
+    arm.move_relative((0.0, 0.0, -0.04), frame=Frame.BASE, wait=False)
+    assert arm.update().moving
+    done = arm.wait_for_motion(settle_s=0.05)
+    assert not done.moving
+    assert done.pose.position_m[2] == pytest.approx(0.30, abs=5e-4)
+    assert arm.wait_for_motion().pose.position_m == pytest.approx(done.pose.position_m, abs=1e-4)
+
+
+def test_a_wait_shorter_than_the_move_stops_the_arm_and_says_so(rig: LockstepRig) -> None:
+    arm = _active(rig)
+    arm.move_relative((0.0, 0.0, 0.05), frame=Frame.BASE, speed_m_s=0.05, wait=False)
+    with pytest.raises(DeviceTimeoutError):
+        arm.wait_for_motion(timeout_s=0.2)
+    assert not arm.update().moving
+
+
+def test_a_twist_not_renewed_stops_at_its_deadline(rig: LockstepRig) -> None:
+    arm = _active(rig)
+    before = arm.update().pose.position_m
+    arm.move_twist((0.05, 0.0, 0.0), deadline_s=0.1)
+    assert arm.update().moving
+    rig.clock.sleep(0.5)  # the host goes silent for five deadlines
+    state = arm.update()
+    assert not state.moving
+    assert state.pose.position_m[0] - before[0] == pytest.approx(0.005, abs=5e-4)
+    rig.clock.sleep(0.2)
+    assert arm.update().pose.position_m[0] == pytest.approx(state.pose.position_m[0], abs=1e-4)
+
+
+def test_a_renewed_twist_keeps_moving_and_lapses_after_the_last_renewal(rig: LockstepRig) -> None:
+    arm = _active(rig)
+    wrist = rig.built.hand.wrist  # type: ignore[union-attr]
+    x0 = wrist.target[0][0]
+    for _ in range(10):  # renewed every 50 ms with a 100 ms deadline, for 0.5 s
+        arm.move_twist((0.04, 0.0, 0.0), deadline_s=0.1)
+        rig.clock.sleep(0.05)
+        assert arm.update().moving
+    state = arm.wait_for_motion(settle_s=0.05)
+    # 0.45 s of renewals and the last twist's 0.1 s: 0.55 s at 40 mm/s.
+    assert wrist.target[0][0] - x0 == pytest.approx(0.022, abs=1e-6)
+    assert state.pose.position_m[0] - x0 == pytest.approx(0.022, abs=5e-4)
+
+
+def test_a_tool_frame_twist_follows_the_tool_axes(rig: LockstepRig) -> None:
+    arm = _active(rig)
+    before = arm.update().pose.position_m
+    arm.move_twist((0.0, 0.0, 0.05), frame=Frame.TOOL, deadline_s=0.2)  # tool +z is down
+    after = arm.wait_for_motion(settle_s=0.05).pose.position_m
+    assert after[2] - before[2] == pytest.approx(-0.01, abs=5e-4)
 
 
 def test_tool_frame_moves_follow_the_tool_axes(rig: LockstepRig) -> None:
@@ -78,8 +173,10 @@ def test_tool_frame_moves_follow_the_tool_axes(rig: LockstepRig) -> None:
 def test_velocity_moves_hold_the_twist_for_the_duration(rig: LockstepRig) -> None:
     arm = _active(rig)
     before = arm.update().pose.position_m
+    start = rig.clock.now()
     after = arm.move_velocity((0.05, 0.0, 0.0), duration_s=0.4).pose.position_m
     assert after[0] - before[0] == pytest.approx(0.02, abs=1e-3)
+    assert rig.clock.now() - start <= 0.4 + 2 * rig.built.world.dt_s  # no settle unless asked
 
 
 @pytest.mark.parametrize(
@@ -88,8 +185,23 @@ def test_velocity_moves_hold_the_twist_for_the_duration(rig: LockstepRig) -> Non
         (lambda a: a.move_to(Pose((0.0, 0.0, 0.3)), speed_m_s=5.0), "speed"),
         (lambda a: a.move_to(Pose((0.0, 0.0, -0.2))), "workspace"),
         (lambda a: a.move_relative((2.0, 0.0, 0.0)), "workspace"),
-        (lambda a: a.move_velocity((1.0, 0.0, 0.0), duration_s=1.0), "limits"),
+        (lambda a: a.move_to(Pose((0.0, 0.0, 0.3)), speed_m_s=math.nan), "speed"),
+        (lambda a: a.move_to(Pose((0.0, 0.0, 0.3)), angular_speed_rad_s=0.0), "angular"),
+        (lambda a: a.move_relative((0.0, 0.0, math.inf)), "translation"),
+        (lambda a: a.move_relative(rotation_rpy_rad=(0.0, math.nan, 0.0)), "rotation"),
+        (lambda a: a.move_relative((0.0, 0.0, 0.01), timeout_s=math.nan), "timeout"),
+        (lambda a: a.move_relative((0.0, 0.0, 0.01), settle_s=-0.1), "settle"),
+        (lambda a: a.move_relative((0.0, 0.0, 0.01), settle_s=math.inf, wait=False), "settle"),
+        (lambda a: a.move_velocity((1.0, 0.0, 0.0), duration_s=1.0), "linear_m_s"),
         (lambda a: a.move_velocity((0.01, 0.0, 0.0), duration_s=-1.0), "duration"),
+        (lambda a: a.move_twist((0.2, 0.2, 0.0), deadline_s=0.1), "length"),
+        (lambda a: a.move_twist((0.0, 0.0, 0.0), (0.0, 0.0, 2.0), deadline_s=0.1), "angular"),
+        (lambda a: a.move_twist((math.nan, 0.0, 0.0), deadline_s=0.1), "linear"),
+        (lambda a: a.move_twist((0.01, 0.0, 0.0), deadline_s=0.0), "deadline"),
+        (lambda a: a.move_twist((0.01, 0.0, 0.0), deadline_s=math.inf), "deadline"),
+        (lambda a: a.move_twist((0.01, 0.0, 0.0), deadline_s=61.0), "deadline"),
+        (lambda a: a.move_twist((0.0, 0.0, -0.2), deadline_s=2.0), "workspace"),
+        (lambda a: a.wait_for_motion(timeout_s=-1.0), "timeout"),
     ],
 )
 def test_out_of_range_commands_are_refused_before_moving(rig: LockstepRig, move, says) -> None:  # type: ignore[no-untyped-def]
