@@ -8,7 +8,8 @@ one per core of a 2-core machine). The figure with a target is ``success_rate_lo
 (`bench.judge_targets`). The options are checked in `tools.bench`.
 
 Every child (demos and hogs) is ended in ``finally``: Ctrl-C or SIGTERM to this process leaves
-no demo and no hog behind.
+no demo and no hog behind, and each gets SIGTERM from the kernel if this process is killed
+outright (`daemons.die_with_parent`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from graspio.tools.daemons import die_with_parent
 
 TARGET_LOADED = 0.99
 RUN_TIMEOUT_S = 120.0
@@ -69,7 +72,12 @@ def _progress(label: str, n: int) -> Iterator[int]:
 def _run_demo(report: Path) -> dict[str, Any]:
     """One ``graspio demo`` in its own process; its summary, or a failure saying why."""
     cmd = [sys.executable, "-m", "graspio.tools", "demo", "--report", str(report)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        preexec_fn=die_with_parent,  # noqa: PLW1509 (only ctypes and a syscall in the child)
+    )
     try:
         _, err = proc.communicate(timeout=RUN_TIMEOUT_S)
     except subprocess.TimeoutExpired:
@@ -107,7 +115,10 @@ def _end(proc: subprocess.Popen[bytes]) -> None:
 
 @contextlib.contextmanager
 def _hogs(n: int) -> Iterator[None]:
-    procs = [subprocess.Popen([sys.executable, "-c", _HOG]) for _ in range(n)]
+    procs = [
+        subprocess.Popen([sys.executable, "-c", _HOG], preexec_fn=die_with_parent)  # noqa: PLW1509
+        for _ in range(n)
+    ]
     try:
         time.sleep(0.2 if n else 0.0)
         yield

@@ -24,7 +24,7 @@ from graspio.drivers.errors import DeviceTimeoutError, GraspioError
 PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """In the child, before exec: SIGTERM when the parent goes (Linux; elsewhere a no-op)."""
     if not sys.platform.startswith("linux"):
         return
@@ -51,7 +51,7 @@ class EmulatorDaemon:
             stderr=subprocess.PIPE,
             text=True,
             start_new_session=False,
-            preexec_fn=_die_with_parent,  # noqa: PLW1509 (only ctypes and a syscall in the child)
+            preexec_fn=die_with_parent,  # noqa: PLW1509 (only ctypes and a syscall in the child)
         )
         try:
             return self._await_port()

@@ -52,7 +52,8 @@ def test_one_loaded_demo_is_counted_with_its_lag_and_judged() -> None:
 
 
 @pytest.mark.slow
-def test_sigterm_to_the_bench_alone_ends_its_demos_and_hogs() -> None:
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_a_bench_ended_alone_leaves_no_demo_or_hog(sig: int) -> None:
     proc = subprocess.Popen(
         [sys.executable, "-m", "graspio.tools", "bench", "demo", "--runs", "0",
          "--loaded-runs", "3", "--json"],
@@ -67,18 +68,21 @@ def test_sigterm_to_the_bench_alone_ends_its_demos_and_hogs() -> None:
         time.sleep(2.0)
         started = _descendants(proc.pid)
         assert len(started) >= 3
-        proc.send_signal(signal.SIGTERM)  # the parent only, as a service manager may send it
+        proc.send_signal(sig)  # the parent only, as a service manager or the OOM killer may
         _, err = proc.communicate(timeout=15)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, err
-    assert "Traceback" not in err
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 130, err
+        assert "Traceback" not in err
     # Every process it had started is gone (an orphan would have been re-parented, so look
-    # the pids up rather than the bench's children).
-    alive = [pid for pid in started if _running(pid)]
-    assert not alive
+    # the pids up rather than the bench's children); after SIGKILL the kernel ends them.
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(_running(pid) for pid in started):
+        time.sleep(0.1)
+    assert not [pid for pid in started if _running(pid)]
 
 
 def _running(pid: int) -> bool:
