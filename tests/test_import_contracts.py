@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ast
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -294,6 +295,24 @@ def test_each_violation_breaks_its_contract(
     result, broken = _lint_imports(tmp_path, tree)
     assert result.returncode != 0, result.stdout
     assert broken == expected, result.stdout
+
+
+@pytest.mark.slow
+def test_control_reading_world_truth_breaks_a_contract(tmp_path: Path) -> None:
+    """graspio.emulators.world.truth is for tools, which judge on it; a controller that imports
+    it breaks control-io. Shown on a copy of the real tree, so the real module is the one seen."""
+    source = tmp_path / "src"
+    for folder in FOLDERS:
+        shutil.copytree(
+            ROOT / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__")
+        )
+    (source / "control" / "_reads_truth.py").write_text(
+        "from graspio.emulators.world.truth import surface_pose\n", encoding="utf-8"
+    )
+    (tmp_path / "pyproject.toml").write_text((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    result, broken = _lint_imports(tmp_path, _graspio_view(tmp_path, source))
+    assert result.returncode != 0 and "control-io" in broken, result.stdout
+    assert "graspio.control._reads_truth -> graspio.emulators.world.truth" in result.stdout
 
 
 # --- protocols: no I/O, threads or clock, by AST ------------------------------------------------
