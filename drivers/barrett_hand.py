@@ -9,10 +9,10 @@ accepted. ``deactivate`` holds the digits where they are; ``close`` idles the mo
 lets go of the bus (shutting it down only with ``owns_bus``).
 
 Motion (`barrett_motion`): trapezoidal moves to E (MODE 5) with MV and MT, ending in position
-mode (MODE 3) with ``hold=True``; velocity (MODE 4, V); CMD C / O; in radians (a finger's
-inner-link angle, the spread angle) or motor counts. Every command is range-checked before its
-first frame (`CommandRangeError`) and refused before activation (`NotActiveError`). ``update``
-is `barrett_reader`'s one-pass read.
+mode (MODE 3) with ``hold=True``; velocity (MODE 4, V) until a deadline; CMD C / O; in radians
+(a finger's inner-link angle, the spread angle) or motor counts. Every command is range-checked
+before its first frame (`CommandRangeError`) and refused before activation (`NotActiveError`).
+``update`` is `barrett_reader`'s one-pass read.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from dataclasses import replace
 from typing import Unpack
 
 import can
+from graspio.drivers import barrett_motion as motion
 from graspio.drivers import barrett_state as units
 from graspio.drivers import checks
 from graspio.drivers.barrett_bus import BusStats, PuckLink, shut_down
@@ -196,6 +197,8 @@ class BarrettHand:
         ``tactile_max_age_s`` also waits (bounded) until every pad's set is at most that old."""
         if self._reader is None:
             raise LifecycleError("the hand is not configured; call configure() or activate()")
+        if self._motors is not None:
+            self._motors.expire()  # a lapsed velocity is held before the positions are read
         self._last = state = self._reader.read(
             strain=strain, tactile=tactile, ft=ft, tactile_max_age_s=tactile_max_age_s
         )
@@ -279,9 +282,8 @@ class BarrettHand:
     ) -> HandState | None:
         """`move_counts` to joint angles (rad) at a joint speed (rad/s)."""
         counts = {d: units.rad_to_count(d, r) for d, r in by_digit(targets).items()}
-        mv = None
-        if velocity_rad_s is not None:
-            mv = {d: units.velocity_to_counts_ms(d, velocity_rad_s) for d in counts}
+        speed = velocity_rad_s
+        mv = None if speed is None else {d: units.velocity_to_counts_ms(d, speed) for d in counts}
         motors = self._limits(torque, timeout_s)
         motors.trapezoidal(counts, mv, torque, hold)
         return self.wait_for_motion(tuple(counts), timeout_s) if wait else None
@@ -290,29 +292,27 @@ class BarrettHand:
         self,
         velocities: Mapping[HandDigit, int],
         *,
+        deadline_s: float = motion.DEFAULT_VELOCITY_DEADLINE_S,
         limit: int | None = None,
         torque: int | None = None,
     ) -> None:
-        """Velocity mode (MODE 4, TSTOP 0): V counts/ms each, closing positive, which the puck
-        clamps to MV (``limit`` sets MV). Streams: returns at once."""
-        v = {d: units.check_velocity(d, x, signed=True) for d, x in by_digit(velocities).items()}
-        mv = None if limit is None else {d: units.check_velocity(d, limit) for d in v}
-        self._limits(torque).velocity(v, mv, torque)
+        """Velocity mode (MODE 4, TSTOP 0): V counts/ms, closing positive, clamped to MV (limit).
+        Returns at once; each digit named moves until renewed or ``deadline_s`` from now, when
+        the next command or update holds it (`barrett_motion`: the pucks have no watchdog)."""
+        v, mv, hold_s = motion.velocity_counts(velocities, limit, deadline_s)
+        self._limits(torque).velocity(v, mv, torque, hold_s)
 
     def set_velocity_rad_s(
         self,
         velocities: Mapping[HandDigit, float],
         *,
+        deadline_s: float = motion.DEFAULT_VELOCITY_DEADLINE_S,
         limit_rad_s: float | None = None,
         torque: int | None = None,
     ) -> None:
         """`set_velocity_counts` with joint speeds (and the MV limit) in rad/s."""
-        targets = by_digit(velocities)
-        v = {d: units.velocity_to_counts_ms(d, x, signed=True) for d, x in targets.items()}
-        mv = None
-        if limit_rad_s is not None:
-            mv = {d: units.velocity_to_counts_ms(d, limit_rad_s) for d in v}
-        self._limits(torque).velocity(v, mv, torque)
+        v, mv, hold_s = motion.velocity_rad_s(velocities, limit_rad_s, deadline_s)
+        self._limits(torque).velocity(v, mv, torque, hold_s)
 
     def open_digits(
         self,
@@ -368,6 +368,7 @@ class BarrettHand:
     def _active(self) -> DigitCommander:
         if self._lifecycle is not LifecycleState.ACTIVE or self._motors is None:
             raise NotActiveError("the hand is not activated; call activate() before moving it")
+        self._motors.expire()  # a lapsed velocity is held before any new command
         return self._motors
 
     def _limits(self, torque: int | None, timeout_s: float | None = None) -> DigitCommander:

@@ -6,7 +6,10 @@
   it for TSTOP ms, so TSTOP must be > 0 (pyHand: 50 fingers, 150 spread).
 - Position (MODE 3): the puck holds what it was entered at; a trapezoidal move with HOLD 1 ends
   in MODE 3 holding its target. SET P is never sent: it redefines the encoder's zero (§4).
-- Velocity (MODE 4): V counts/ms, clamped by the puck to MV; TSTOP 0 for streaming.
+- Velocity (MODE 4): V counts/ms, clamped by the puck to MV; TSTOP 0 for streaming. Each
+  digit's velocity holds until its deadline (host clock); the pucks have no velocity watchdog
+  (WIKI ControlModes: velocity mode has "no minimum rate"), so the driver enforces it: every
+  command and read first holds (MODE 3) each digit whose deadline has passed (`expire`).
 - HI: fingers first, then the spread; MODE reads 5 while it runs and only GET MODE is sent
   meanwhile (OWD); done as a move is, after having been seen busy (libbarrett ``initialize``).
 
@@ -18,6 +21,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TypeVar
 
+from graspio.drivers import barrett_state as units
+from graspio.drivers import checks
 from graspio.drivers.barrett_bus import PuckLink, property_reply_id
 from graspio.drivers.barrett_reader import HAND_GROUP_ID, requests_for
 from graspio.drivers.errors import CommandRangeError, DeviceTimeoutError
@@ -26,12 +31,17 @@ from graspio.protocols.barrett_properties import Cmd, Mode, PropertyTable
 from graspio.protocols.barrett_puck import HAND_IDS
 
 __all__ = [
+    "DEFAULT_VELOCITY_DEADLINE_S",
+    "MAX_DEADLINE_S",
     "MOVE_TSTOP",
     "PUCKS",
     "DigitCommander",
     "by_digit",
+    "check_deadline",
     "digit",
     "digits_in_order",
+    "velocity_counts",
+    "velocity_rad_s",
 ]
 
 _T = TypeVar("_T")
@@ -44,6 +54,10 @@ MOVE_TSTOP: Mapping[HandDigit, int] = {
     HandDigit.SPREAD: 150,
 }
 """TSTOP (ms) for self-ending moves on a puck configured with 0 (pyHand's values)."""
+DEFAULT_VELOCITY_DEADLINE_S = 1.0
+"""How long a velocity command holds when its caller names no deadline."""
+MAX_DEADLINE_S = 60.0
+"""The longest a velocity command may hold without renewal."""
 
 
 class DigitCommander:
@@ -72,6 +86,8 @@ class DigitCommander:
         self.mt: dict[HandDigit, int] = dict.fromkeys(ALL_DIGITS, 0)
         self.mode: dict[HandDigit, int | None] = dict.fromkeys(ALL_DIGITS, None)
         """Last MODE commanded or read (None: unknown)."""
+        self.velocity_until: dict[HandDigit, float] = {}
+        """Host-clock deadline of each digit's velocity command (only digits in MODE 4)."""
 
     # -- frames ------------------------------------------------------------------------------
 
@@ -95,6 +111,8 @@ class DigitCommander:
                 self.set(digit, "MODE", mode)
         for digit in digits:
             self.mode[digit] = mode
+            if mode != Mode.VELOCITY:
+                self.velocity_until.pop(digit, None)
 
     # -- motion ------------------------------------------------------------------------------
 
@@ -124,14 +142,17 @@ class DigitCommander:
         for digit in digits:
             self.set(digit, "CMD", cmd)
             self.mode[digit] = Mode.TRAPEZOIDAL
+            self.velocity_until.pop(digit, None)
 
     def velocity(
         self,
         velocities: Mapping[HandDigit, int],
         limit: Mapping[HandDigit, int] | None,
         torque: int | None,
+        deadline_s: float,
     ) -> None:
-        """V (counts/ms, signed) and MODE 4 where not in it already."""
+        """V (counts/ms, signed) and MODE 4 where not in it already, each digit held for
+        ``deadline_s`` from now unless renewed (`expire`)."""
         digits = [d for d in ALL_DIGITS if d in velocities]
         self._prepare(digits, limit, torque, None, streaming=True)
         for digit in digits:
@@ -139,6 +160,19 @@ class DigitCommander:
         entering = [d for d in digits if self.mode[d] != Mode.VELOCITY]
         if entering:
             self.set_modes(entering, Mode.VELOCITY)
+        until = self._clock.now() + deadline_s
+        for digit in digits:
+            self.velocity_until[digit] = until
+
+    def expire(self) -> tuple[HandDigit, ...]:
+        """Hold (MODE 3) every digit whose velocity deadline has passed; returns them."""
+        if not self.velocity_until:
+            return ()
+        now = self._clock.now()
+        lapsed = tuple(d for d in ALL_DIGITS if self.velocity_until.get(d, now + 1.0) <= now)
+        if lapsed:
+            self.set_modes(lapsed, Mode.PID)
+        return lapsed
 
     def _prepare(
         self,
@@ -182,6 +216,8 @@ class DigitCommander:
                     f"{self.reply_timeout_s * 1e3:.3g} ms on CAN bus {link.name}"
                 )
             modes[digit] = self.mode[digit] = value
+            if value != Mode.VELOCITY:
+                self.velocity_until.pop(digit, None)
         return modes
 
     def done(self, digit: HandDigit, mode: int) -> bool:
@@ -212,6 +248,7 @@ class DigitCommander:
                     finished = False
             if finished:
                 return modes
+            self.expire()  # a velocity on another digit may lapse while this one moves
             now = clock.now()
             if now >= deadline:
                 listed = ", ".join(f"{d.name} MODE {m}" for d, m in modes.items())
@@ -226,6 +263,7 @@ class DigitCommander:
             for digit in digits:
                 self.set(digit, "CMD", Cmd.HI)
                 self.mode[digit] = Mode.TRAPEZOIDAL
+                self.velocity_until.pop(digit, None)
             names = "/".join(d.name for d in digits)
             self.wait_done(digits, timeout_s, f"finish HI on {names}", busy_first=True)
 
@@ -239,6 +277,33 @@ class DigitCommander:
             mv = self.mv[digit] if self.mv[digit] > 0 else 400
             worst = max(worst, 2.0 * full_counts[digit] / mv / 1000.0 + self.tstop[digit] / 1000.0)
         return worst + 1.0
+
+
+def check_deadline(deadline_s: object) -> float:
+    """A velocity's hold time: finite, above 0, at most `MAX_DEADLINE_S`."""
+    return checks.finite_positive("deadline_s", deadline_s, unit="s", high=MAX_DEADLINE_S)
+
+
+def velocity_counts(
+    velocities: Mapping[HandDigit, int], limit: int | None, deadline_s: float
+) -> tuple[dict[HandDigit, int], dict[HandDigit, int] | None, float]:
+    """V per digit (signed counts/ms), MV (``limit``) for those digits and the deadline,
+    all checked (before any frame)."""
+    v = {d: units.check_velocity(d, x, signed=True) for d, x in by_digit(velocities).items()}
+    mv = None if limit is None else {d: units.check_velocity(d, limit) for d in v}
+    return v, mv, check_deadline(deadline_s)
+
+
+def velocity_rad_s(
+    velocities: Mapping[HandDigit, float], limit_rad_s: float | None, deadline_s: float
+) -> tuple[dict[HandDigit, int], dict[HandDigit, int] | None, float]:
+    """`velocity_counts` from joint speeds (and the limit) in rad/s."""
+    targets = by_digit(velocities)
+    v = {d: units.velocity_to_counts_ms(d, x, signed=True) for d, x in targets.items()}
+    mv = None
+    if limit_rad_s is not None:
+        mv = {d: units.velocity_to_counts_ms(d, limit_rad_s) for d in v}
+    return v, mv, check_deadline(deadline_s)
 
 
 def digit(value: object) -> HandDigit:

@@ -140,6 +140,16 @@ class Hand(Lifecycle, Protocol):
         """Move digits to joint angles (rad) on trapezoidal profiles; with ``wait``, bounded."""
         ...
 
+    def set_velocity_rad_s(
+        self, velocities: Mapping[HandDigit, float], *, deadline_s: float
+    ) -> None:
+        """Joint velocities (rad/s, closing positive) for the digits named; returns at once.
+        Each holds until the next command for that digit or until ``deadline_s`` seconds from
+        now, when the driver stops the digit (holding it where it is): renew before then to
+        keep moving. Every value is checked before anything is sent (`CommandRangeError`);
+        refused before activation (`NotActiveError`)."""
+        ...
+
     def open_digits(
         self, digits: Sequence[HandDigit] = FINGERS, *, wait: bool = True
     ) -> HandState | None:

@@ -78,7 +78,7 @@ def test_a_pose_move_lands_on_the_pose_and_takes_the_trapezoid_time(rig: Lockste
 def test_a_blocking_move_returns_when_its_trajectory_ends_with_no_settle(rig: LockstepRig) -> None:
     arm = _active(rig)
     wrist = rig.built.hand.wrist  # type: ignore[union-attr]
-    dt = rig.built.world.config.physics_hz ** -1
+    dt = rig.built.world.dt_s
     # 30 mm at 0.1 m/s and 1 m/s^2: 0.3 s cruising plus 0.1 s of ramps.
     z0 = wrist.target[0][2]
     start = rig.clock.now()
@@ -87,7 +87,7 @@ def test_a_blocking_move_returns_when_its_trajectory_ends_with_no_settle(rig: Lo
     assert state is not None and not state.moving
     assert 0.4 - 1e-9 <= elapsed <= 0.4 + 2 * dt  # the trajectory's time, no fixed 50 ms after
     assert wrist.target[0][2] == pytest.approx(z0 + 0.03, abs=1e-9)
-    assert state.pose.position_m[2] == pytest.approx(z0 + 0.03, abs=1e-3)  # just behind, not at rest
+    assert state.pose.position_m[2] == pytest.approx(z0 + 0.03, abs=1e-3)  # just behind it
 
 
 def test_a_move_started_without_waiting_runs_on_and_can_be_polled_or_waited(
