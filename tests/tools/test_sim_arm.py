@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
+import time
 from collections.abc import Iterator
 
 import pytest
+from graspio.drivers.clock import REAL_CLOCK
 from graspio.drivers.errors import (
     CommandRangeError,
     DeviceTimeoutError,
@@ -17,8 +20,12 @@ from graspio.drivers.errors import (
     NotActiveError,
 )
 from graspio.drivers.interfaces import Arm, Frame, LifecycleState, Pose
-from graspio.emulators.world.scene import parse_scene
+from graspio.drivers.remodel import RemodelProximityFinger
+from graspio.emulators.world.build import build_world
+from graspio.emulators.world.realtime import RealtimeStepper
+from graspio.emulators.world.scene import load_scene, parse_scene
 from graspio.tools.lockstep import LockstepRig, lockstep_rig
+from graspio.tools.sim_arm import SimArm
 
 SCENE = parse_scene(
     {
@@ -237,3 +244,68 @@ def test_a_rotation_bound_move_never_steps_back_along_its_path(rig: LockstepRig)
     assert all(b >= a - 1e-12 for a, b in itertools.pairwise(covered))
     assert covered[-1] == pytest.approx(0.005, abs=1e-9)
     assert len(covered) == pytest.approx(duration * world.config.physics_hz, abs=2)
+
+
+def test_a_tof_finger_sees_the_card_recede_while_a_started_move_runs() -> None:
+    # Calibration card: the REMODEL finger's down-looking ToF sensor 50 mm above a grey card.
+    with (
+        lockstep_rig(load_scene("calibration-card"), devices=("remodel-proximity",)) as card,
+        RemodelProximityFinger(card.url("remodel-proximity"), clock=card.clock) as finger,
+    ):
+        arm = _active(card)
+        first = finger.poll().ranges_mm[0]
+        assert first is not None and 45 <= first <= 55
+        assert (
+            arm.move_relative((0.0, 0.0, 0.025), frame=Frame.BASE, speed_m_s=0.02, wait=False)
+            is None
+        )
+        seen: list[tuple[float, int]] = []
+        while arm.update().moving:
+            reading = finger.poll().ranges_mm[0]  # the read itself advances simulated time
+            assert reading is not None
+            seen.append((arm.update().pose.position_m[2], reading))
+            assert len(seen) < 500
+        # Reads during the move saw the card go away, step by step, before the move ended.
+        assert len({r for _, r in seen}) >= 10
+        assert seen[-1][1] - seen[0][1] >= 15
+        assert all(b[0] >= a[0] for a, b in itertools.pairwise(seen))
+        last = finger.poll().ranges_mm[0]
+        assert last is not None and 70 <= last <= 80
+
+
+def test_a_real_time_arm_moves_while_the_host_polls_and_a_twist_lapses() -> None:
+    with build_world(SCENE, settle_s=0.0) as built:
+        stepper = RealtimeStepper(built.world)
+        done = threading.Event()
+
+        def loop() -> None:
+            while not done.is_set():
+                time.sleep(min(stepper.tick(), 0.01))
+
+        thread = threading.Thread(target=loop, name="world-loop")
+        thread.start()
+        try:
+            arm = SimArm(built.hand.wrist, REAL_CLOCK, run_on_world=stepper.call)  # type: ignore[union-attr]
+            arm.open()
+            arm.activate()
+            z0 = arm.update().pose.position_m[2]
+            arm.move_relative((0.0, 0.0, 0.02), frame=Frame.BASE, speed_m_s=0.1, wait=False)
+            polls = 0
+            while arm.update().moving:
+                polls += 1
+                REAL_CLOCK.sleep(0.01)
+                assert polls < 1000  # 10 s at most: the move takes 0.3 s
+            end = arm.wait_for_motion(settle_s=0.05)
+            assert polls >= 1
+            assert end.pose.position_m[2] - z0 == pytest.approx(0.02, abs=5e-4)
+            x0 = built.hand.wrist.target[0][0]  # type: ignore[union-attr]
+            arm.move_twist((0.05, 0.0, 0.0), deadline_s=0.1)
+            REAL_CLOCK.sleep(0.4)  # silent: the world ends the twist at its deadline
+            assert not arm.update().moving
+            # The deadline is world time, so the distance is exact however late the host is.
+            x1 = stepper.call(lambda: built.hand.wrist.target[0][0])  # type: ignore[union-attr]
+            assert x1 - x0 == pytest.approx(0.005, abs=1e-6)
+            arm.close()
+        finally:
+            done.set()
+            thread.join(timeout=10)
