@@ -102,6 +102,9 @@ class Option:
             value = float(value)
         if not isinstance(value, self.type) or (self.type is not bool and isinstance(value, bool)):
             raise OptionError(f"{value!r} is not a {self.type.__name__}")
+        return self._in_range(value)
+
+    def _in_range(self, value: Any) -> Any:
         if self.type is float and not math.isfinite(value):
             raise OptionError(f"{value!r} is not a finite number")
         if self.choices is not None and value not in self.choices:

@@ -121,7 +121,7 @@ ROBOTIQ = DeviceKind(
             "object_mm",
             float,
             "an object W mm wide held between the jaws (analytic plant; at most the model's "
-            "stroke); default: none",
+            "stroke)",
             unit="mm",
             low=0.0,
             scope=STANDALONE,

@@ -39,25 +39,18 @@ from typing import Any
 from graspio.drivers.interfaces import Frame, GripperMotion, Pose
 from graspio.drivers.robotiq import RobotiqGripper
 from graspio.drivers.tactile_pads import TactilePads
+from graspio.emulators.registry import KINDS, JawQuery
 from graspio.emulators.world.build import BuiltWorld, build_world
 from graspio.emulators.world.engine import World
 from graspio.emulators.world.hands import HAND_MODELS
 from graspio.emulators.world.objects import ObjectSpec
 from graspio.emulators.world.scene import SceneError, load_scene
-from graspio.protocols.framed_messages import PROXIMITY_DEFAULT_RATE_HZ, TACTILE_DEFAULT_RATE_HZ
-from graspio.protocols.robotiq import UPDATE_RATE_HZ
 from graspio.tools.console import progress
 from graspio.tools.lockstep import lockstep_rig
 from graspio.tools.regrasp_trials import bring_up
 
-DEVICE_RATES_HZ: dict[str, float] = {
-    "robotiq": UPDATE_RATE_HZ,
-    "tactile-pads": float(TACTILE_DEFAULT_RATE_HZ),
-    "barrett": 125.0,
-    "proximity": float(PROXIMITY_DEFAULT_RATE_HZ),
-    "remodel-tactile": 50.0,
-    "remodel-proximity": 50.0,
-}
+DEVICE_RATES_HZ: dict[str, float] = {name: kind.rate_hz for name, kind in KINDS.items()}
+"""Each device's sampling rate, the registry's (how often its firmware reads its plant)."""
 JAW_SPEED_MM_S = 150.0
 GRIP_FORCE_N = 40.0
 """The "moderate" force of the timed grasp and of the closed-jaws world (2F-85: 20..235 N)."""
@@ -95,45 +88,19 @@ CASES = (
 # -- sampling the plants ----------------------------------------------------------------------
 
 
-class JawTicks:
-    """The Robotiq firmware's jaw query at 200 Hz: each tick asks the plant whether the jaws,
-    moving from the present opening (mm) one tick's travel closer, are stopped."""
-
-    def __init__(self, plant: Any, opening_mm: float, speed_mm_s: float, force_n: float) -> None:
-        self.plant = plant
-        self.opening_mm = opening_mm
-        self.travel_mm = speed_mm_s / UPDATE_RATE_HZ
-        self.force_n = force_n
-
-    def __call__(self, t_s: float) -> None:
-        there = max(self.opening_mm - self.travel_mm, 0.0)
-        stop = self.plant.jaw_stop_mm(self.opening_mm, there, self.force_n)
-        self.opening_mm = there if stop is None else float(stop)
+JawTicks = JawQuery
+"""The Robotiq firmware's jaw query (the registry's `JawQuery`), here for the closed-jaws case."""
 
 
 def sampler(device: str, plant: Any, jaws: JawTicks | None = None) -> Sample:
-    """What one sample of ``device``'s firmware reads from ``plant`` (see the module docstring)."""
-    if device == "robotiq":
-        return jaws if jaws is not None else JawTicks(plant, 85.0, JAW_SPEED_MM_S, GRIP_FORCE_N)
-    if device == "tactile-pads":
-        return lambda t: (plant.pad_pressure_kpa(0, t), plant.pad_pressure_kpa(1, t))
-    if device == "barrett":
-
-        def barrett(t: float) -> None:
-            for pad in (1, 2, 3, 4):
-                plant.pad_pressure_n_cm2(pad, 0.0)
-            for finger in (0, 1, 2):
-                plant.fingertip_force_n(finger, 0.0)
-            plant.wrench()
-
-        return barrett
-    if device == "proximity":
-        return lambda t: (plant.rays(t), plant.ambient(t))
-    if device == "remodel-tactile":
-        return plant.taxel_pressure_kpa  # type: ignore[no-any-return]
-    if device == "remodel-proximity":
-        return lambda t: [plant.target(sensor, t) for sensor in range(4)]
-    raise ValueError(f"no sampler for device {device!r}")
+    """What one sample of ``device``'s firmware reads from ``plant``: the registry's sample of
+    its plant protocol; ``jaws`` replaces the Robotiq's (the closed-jaws world's query)."""
+    if device == "robotiq" and jaws is not None:
+        return jaws
+    found = KINDS.get(device)
+    if found is None or found.sample is None:
+        raise ValueError(f"no sampler for device {device!r}")
+    return found.sample(plant)
 
 
 class Periodic:
@@ -207,7 +174,7 @@ def _close_on(built: BuiltWorld, name: str) -> JawTicks:
     hand.wrist.teleport(pose.position_m, hand.wrist.quaternion(pose.rpy_rad))
     jaws = JawTicks(built.plant("robotiq"), 85.0, JAW_SPEED_MM_S, GRIP_FORCE_N)
     world = built.world
-    ticks = Periodic(jaws, UPDATE_RATE_HZ, world.t_s)
+    ticks = Periodic(jaws, DEVICE_RATES_HZ["robotiq"], world.t_s)
     world.add_step_hook(ticks)
     world.advance_to(world.t_s + CLOSE_S)
     world.remove_step_hook(ticks)

@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from graspio.emulators.device_options import TIMING
 from graspio.tools import options
 from graspio.tools.console import stop_on_signals
 
@@ -79,9 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--timing",
-        choices=("reference", "fast"),
-        default="reference",
-        help="device durations as on the device (reference) or scaled down (fast)",
+        choices=TIMING.choices,
+        default=TIMING.default,
+        help=TIMING.help,
     )
     parser.add_argument(
         "--seed",

@@ -127,3 +127,17 @@ def choice_of(names: Iterable[str], what: str) -> Callable[[str], str]:
 
     parse.__name__ = what
     return parse
+
+
+def from_parser(parse: Callable[[str], object], what: str) -> Callable[[str], object]:
+    """An argparse ``type`` from a parser raising ValueError (a device registry option's
+    ``parse``): its message becomes argparse's, so the words are the parser's own."""
+
+    def convert(text: str) -> object:
+        try:
+            return parse(text)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+
+    convert.__name__ = what
+    return convert
