@@ -83,6 +83,13 @@ def add_parser(commands: Any) -> None:
     demo.add_argument("--runs", type=count, default=5, help="quiet runs (default 5)")
     demo.add_argument("--loaded-runs", type=count, default=20, help="loaded runs (default 20)")
     demo.add_argument("--hogs", type=count, default=2, help="CPU hogs beside a loaded run (2)")
+    bench_runner = _bench(names, "runner", "experiment runner trials per second, local vs Ray")
+    bench_runner.add_argument(
+        "--workers",
+        type=options.int_in(1, what="workers"),
+        default=2,
+        help="local worker processes and local Ray CPUs (default 2)",
+    )
     parser.set_defaults(run=run)
 
 

@@ -1,15 +1,20 @@
 """``graspio experiment NAME``: the papers' experiments on the built-in emulated world.
 
-``graspio experiment reactive-regrasp [--trials N] [--seed S] [--workers W] [--report DIR]``
-runs paper 003's Tables II-IV ("Reactive grasping using high-resolution tactile sensors",
-Fraunhofer IFF, Magdeburg; the copy graspio works from, 003_13855e38aa0055aa.txt, names no
-authors) in lock-step: by default Table II's trials (417 grasps per arm), ``--trials N`` for N
-per cell instead; both arms, W worker processes, a progress bar on standard error, the report
-(Markdown, PNG, summary.json) in DIR. The summary goes to standard output as one line of JSON.
+``graspio experiment reactive-regrasp [--trials N] [--seed S] [--engine local|ray]
+[--address ADDR] [--workers W] [--resume] [--report DIR]`` runs paper 003's Tables II-IV
+("Reactive grasping using high-resolution tactile sensors", Fraunhofer IFF, Magdeburg; the copy
+graspio works from, 003_13855e38aa0055aa.txt, names no authors) in lock-step: by default Table
+II's trials (417 grasps per arm), ``--trials N`` for N per cell instead; both arms, on the
+experiment runner's engine (``local``: W worker processes, 1 by default; ``ray``: a local Ray
+with W CPUs, the machine's by default, or the Ray cluster at ADDR), a progress bar on standard
+error, the report (Markdown, PNG, summary.json) in DIR. The summary goes to standard output as
+one line of JSON.
 
-Each finished trial is appended to DIR/trials.partial.jsonl as it comes in. Ctrl-C or SIGTERM
-stops the workers at once and writes the trials finished so far to DIR/trials.json, with a
-summary.json marked ``"interrupted": true``; the exit status is then 130.
+Each finished trial is appended to DIR/trials.jsonl as it comes in (its first line names the
+experiment, its parameters and seed). Ctrl-C or SIGTERM stops the workers at once and writes the
+trials finished so far to DIR/trials.json, with a summary.json marked ``"interrupted": true``;
+the exit status is then 130. ``--resume`` runs only the trials DIR/trials.jsonl does not hold
+yet, and refuses a journal made with other parameters or another seed.
 """
 
 from __future__ import annotations
@@ -23,8 +28,10 @@ from typing import Any
 
 from graspio.tools import options
 from graspio.tools.regrasp_names import CONFIG_NAMES, OBJECTS
+from graspio.tools.runner_engines import ENGINES, EngineUnavailableError, import_ray, make_engine
 
 DEFAULT_REPORT = Path("graspio-reports") / "reactive-regrasp"
+JOURNAL = "trials.jsonl"
 
 object_name = options.choice_of(OBJECTS, "object")
 config_name = options.choice_of(CONFIG_NAMES, "configuration")
@@ -50,11 +57,28 @@ def add_parser(commands: Any) -> None:
         "--seed", type=options.integer, default=0, metavar="S", help="run seed (default 0)"
     )
     regrasp.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="local",
+        help="where trials run: local processes (default) or Ray (pip install 'graspio[ray]')",
+    )
+    regrasp.add_argument(
+        "--address",
+        default=None,
+        metavar="ADDR",
+        help="with --engine ray: the Ray cluster to join (default: start a local Ray)",
+    )
+    regrasp.add_argument(
         "--workers",
         type=options.int_in(1, what="workers"),
-        default=1,
+        default=None,
         metavar="W",
-        help="worker processes (default 1)",
+        help="worker processes (local: default 1) or CPUs of the local Ray (default: all)",
+    )
+    regrasp.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the trials DIR/trials.jsonl does not hold yet (same parameters and seed)",
     )
     regrasp.add_argument(
         "--report",
@@ -96,28 +120,49 @@ def check_reactive_regrasp(args: argparse.Namespace) -> None:
         raise argparse.ArgumentTypeError(
             "no trials: Table II has none for these objects and configurations (n/a cells)"
         )
+    if args.address is not None and args.engine != "ray":
+        raise argparse.ArgumentTypeError("--address is for --engine ray")
+    if args.engine == "ray":
+        try:
+            import_ray()
+        except EngineUnavailableError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+    if args.resume:
+        from graspio.tools import runner  # noqa: PLC0415
+        from graspio.tools.regrasp_experiment import experiment  # noqa: PLC0415
+        from graspio.tools.runner_journal import JournalError  # noqa: PLC0415
+
+        planned = experiment(args.specs, seed=args.seed, trials=args.trials)
+        try:
+            runner.check_resume(planned, args.report / JOURNAL)
+        except JournalError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def run_reactive_regrasp(args: argparse.Namespace) -> int:
-    from graspio.tools.regrasp_experiment import Interrupted, run_trials  # noqa: PLC0415
+    from graspio.tools import runner  # noqa: PLC0415
+    from graspio.tools.regrasp_experiment import experiment, records_of  # noqa: PLC0415
     from graspio.tools.regrasp_report import (  # noqa: PLC0415 (matplotlib: only to report)
         write_partial,
         write_report,
     )
 
     specs = args.specs
+    engine = make_engine(args.engine, workers=args.workers, address=args.address)
+    planned = experiment(specs, seed=args.seed, trials=args.trials)
     print(
         f"paper 003 reactive re-grasp: {len(specs) // 2} grasps per arm, "
-        f"{len(specs)} in all, seed {args.seed}, {args.workers} worker(s)",
+        f"{len(specs)} in all, seed {args.seed}, {engine.describe()}",
         file=sys.stderr,
     )
     started = time.perf_counter()
-    partial = args.report / "trials.partial.jsonl"
+    journal = args.report / JOURNAL
     try:
-        records = run_trials(specs, workers=args.workers, journal=partial)
-    except Interrupted as stop:
+        outcome = runner.run(planned, engine, journal=journal, resume=args.resume)
+    except runner.Interrupted as stop:
+        kept = records_of(stop.outcome)
         data = write_partial(
-            stop.records,
+            kept,
             args.report,
             seed=args.seed,
             trials=args.trials,
@@ -125,21 +170,22 @@ def run_reactive_regrasp(args: argparse.Namespace) -> int:
             wall_s=time.perf_counter() - started,
         )
         print(
-            f"graspio experiment: interrupted; {len(stop.records)} of {len(specs)} trials kept "
-            f"in {args.report / 'trials.json'}",
+            f"graspio experiment: interrupted; {len(kept)} of {len(specs)} trials kept in "
+            f"{journal}; --resume runs the rest",
             file=sys.stderr,
         )
         json.dump(data, sys.stdout)
         sys.stdout.write("\n")
         return 130
+    if outcome.resumed:
+        print(f"resumed: {outcome.resumed} trial(s) from {journal}", file=sys.stderr)
     data = write_report(
-        records,
+        records_of(outcome),
         args.report,
         seed=args.seed,
         trials=args.trials,
         wall_s=time.perf_counter() - started,
     )
-    partial.unlink(missing_ok=True)
     print(f"report: {args.report / 'README.md'}", file=sys.stderr)
     json.dump(data, sys.stdout)
     sys.stdout.write("\n")

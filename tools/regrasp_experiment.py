@@ -2,23 +2,18 @@
 
 Every trial of Table II is run twice, with the reactive controller and with the paper's
 non-reactive baseline, each in a fresh world on its own seed (derived from the run's seed and the
-trial's identity, never from the order of execution), in ``workers`` processes. The results are
-sorted by trial, so one seed gives the same summary for any number of workers.
+trial's identity, never from the order of execution), by the experiment runner
+(`graspio.tools.runner`) on any engine. Each trial is a pure function of its spec and the
+results are sorted by trial, so one seed gives the same summary for any engine and number of
+workers.
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import ctypes.util
 import dataclasses
 import json
-import multiprocessing
-import signal
-import sys
-from collections.abc import Generator, Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +22,7 @@ from graspio.control.regrasp.grasp import NonReactiveGrasp, ReactiveGrasp
 from graspio.control.regrasp.report import GraspReport
 from graspio.drivers.interfaces import Arm, Clock, Gripper, TactilePadSensor
 from graspio.emulators.world.scene import Scene, load_scene
+from graspio.tools import runner
 from graspio.tools.regrasp_trials import (
     CONFIGS,
     OBJECTS,
@@ -35,11 +31,10 @@ from graspio.tools.regrasp_trials import (
     TrialSpec,
     run_trial,
 )
-from tqdm import tqdm
+from graspio.tools.runner import Experiment, Outcome
+from graspio.tools.runner_engines import Engine, LocalEngine
 
 SCENE = "paper003"
-PR_SET_PDEATHSIG = 1
-tqdm.monitor_interval = 0  # no monitor thread: the bar is updated on every finished grasp
 ACTIVE_RTOL = 0.05
 """A grid cell counts as active at >= 0.95 x the mean: the paper's ">= 1" with a margin for
 the pads' noise, without which a uniformly covered pad reads as a spurious shift (control/regrasp
@@ -153,92 +148,85 @@ def trial_specs(
 _scene_cache: dict[str, Scene] = {}
 
 
-def _run_one(spec: TrialSpec) -> TrialRecord:
+def trial_key(spec: TrialSpec) -> str:
+    """The trial's identity in the journal: object, configuration, index and arm."""
+    return f"{spec.obj}/{spec.config}/{spec.index}/{'reactive' if spec.reactive else 'direct'}"
+
+
+def run_one(spec: TrialSpec) -> dict[str, Any]:
+    """One trial, as the runner's JSON-ready record (a pure function of the spec: the world,
+    the controller and the seed are all the spec's). The scene is loaded once per worker."""
     scene = _scene_cache.get(SCENE)
     if scene is None:
         scene = _scene_cache[SCENE] = load_scene(SCENE)
-    return record(run_trial(scene, spec, run_grasp))
+    row: dict[str, Any] = json.loads(
+        json.dumps(dataclasses.asdict(record(run_trial(scene, spec, run_grasp))))
+    )
+    return row
 
 
-class Interrupted(KeyboardInterrupt):
-    """Ctrl-C or SIGTERM during `run_trials`: the workers are gone; ``records`` are the trials
-    finished by then, sorted by trial."""
+def from_row(row: dict[str, Any]) -> TrialRecord:
+    """A `TrialRecord` back from its JSON row (JSON has lists where the record has tuples)."""
+    c = row["correction"]
+    contact, final = row["contact_maps"], row["final_maps"]
+    return TrialRecord(
+        **{
+            **row,
+            "correction": None if c is None else (c[0], c[1], c[2]),
+            "contact_maps": None if contact is None else (contact[0], contact[1]),
+            "final_maps": None if final is None else (final[0], final[1]),
+        }
+    )
 
-    def __init__(self, records: list[TrialRecord]) -> None:
-        super().__init__(f"interrupted after {len(records)} trial(s)")
-        self.records = records
+
+def _in_order(values: Iterable[str]) -> list[str]:
+    return list(dict.fromkeys(values))
+
+
+def experiment(
+    specs: Sequence[TrialSpec], *, seed: int, trials: int | None
+) -> Experiment[TrialSpec]:
+    """The runner's view of a run: its parameters (what a resume must match) and its trials."""
+    params = {
+        "scene": SCENE,
+        "trials_per_cell": "table-ii" if trials is None else trials,
+        "objects": _in_order(s.obj for s in specs),
+        "configs": _in_order(s.config for s in specs),
+        "active_rtol": ACTIVE_RTOL,
+    }
+    return Experiment(
+        name="reactive-regrasp",
+        params=params,
+        seed=seed,
+        trials=list(specs),
+        key=trial_key,
+        run=run_one,
+        unit="grasp",
+    )
+
+
+def records_of(outcome: Outcome) -> list[TrialRecord]:
+    """The outcome's records, sorted by trial as the report's tables read them."""
+    return sorted((from_row(r) for r in outcome.records.values()), key=lambda r: r.key)
 
 
 def slim(rec: TrialRecord) -> dict[str, Any]:
-    """A record without its tactile maps: what trials.json and the journal keep."""
+    """A record without its tactile maps: what trials.json keeps."""
     return {k: v for k, v in dataclasses.asdict(rec).items() if not k.endswith("_maps")}
 
 
 def run_trials(
-    specs: Iterable[TrialSpec],
+    specs: Sequence[TrialSpec],
     *,
     workers: int = 1,
     progress: bool = True,
-    journal: Path | None = None,
+    engine: Engine | None = None,
 ) -> list[TrialRecord]:
-    """Run ``specs`` (in ``workers`` processes when > 1); records sorted by trial. Each finished
-    record is appended to ``journal`` (JSON lines) at once, so a run that is killed keeps it.
-    KeyboardInterrupt (Ctrl-C, or SIGTERM as ``graspio`` maps it) stops every worker and raises
-    `Interrupted` with the records finished so far."""
-    todo = list(specs)
-    bar = tqdm(
-        total=len(todo),
-        desc="grasps",
-        unit="grasp",
-        file=sys.stderr,
-        disable=not progress,
-        dynamic_ncols=True,
+    """Run ``specs`` on ``engine`` (a local pool of ``workers`` by default), keeping nothing on
+    disk; the records sorted by trial. For a journal and resume, use `graspio.tools.runner`."""
+    seed = specs[0].seed if specs else 0
+    chosen = LocalEngine(workers) if engine is None else engine
+    outcome = runner.run(
+        experiment(specs, seed=seed, trials=None), chosen, journal=None, progress=progress
     )
-    records: list[TrialRecord] = []
-    with contextlib.ExitStack() as stack:
-        stack.callback(bar.close)
-        log = None if journal is None else stack.enter_context(journal.open("w", encoding="utf-8"))
-        results = stack.enter_context(contextlib.closing(_results(todo, workers)))
-        try:
-            for rec in results:
-                records.append(rec)
-                if log is not None:
-                    log.write(json.dumps(slim(rec), ensure_ascii=False) + "\n")
-                    log.flush()
-                bar.update(1)
-        except KeyboardInterrupt:
-            raise Interrupted(sorted(records, key=lambda r: r.key)) from None
-    return sorted(records, key=lambda r: r.key)
-
-
-def _worker_init() -> None:
-    """In each worker: Ctrl-C at the terminal reaches the whole process group, but only the
-    parent acts on it (it terminates the pool), so workers ignore SIGINT and print no
-    traceback; SIGTERM (the parent's terminate) kills them at once; and a worker whose parent
-    dies without terminating it (SIGKILL) is sent SIGTERM by the kernel (Linux)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-def _results(todo: list[TrialSpec], workers: int) -> Generator[TrialRecord, None, None]:
-    if workers <= 1:
-        for spec in todo:
-            yield _run_one(spec)
-        return
-    # fork: the parent holds no pybullet connection and runs no other thread (tqdm's monitor is
-    # off), and unlike spawn it leaves no resource-tracker process behind. multiprocessing.Pool,
-    # not ProcessPoolExecutor: its terminate() ends the workers at once on an interrupt, where
-    # the executor would wait for the trials under way.
-    context = multiprocessing.get_context("fork")
-    pool = context.Pool(min(workers, len(todo)) or 1, initializer=_worker_init)
-    try:
-        yield from pool.imap_unordered(_run_one, todo, chunksize=1)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
+    return records_of(outcome)
