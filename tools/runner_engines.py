@@ -169,11 +169,12 @@ class RayEngine:
 
     def results(self, fn: TrialFn, items: Sequence[tuple[str, Any]]) -> Generator[Done, None, None]:
         ray = import_ray()
-        self._init(ray)
-        remote = ray.remote(num_cpus=1, max_retries=0)(timed_call)
         pending: dict[Any, str] = {}
         todo = iter(items)
         try:
+            # Inside the try: a Ctrl-C while Ray starts still shuts down what it started.
+            self._init(ray)
+            remote = ray.remote(num_cpus=1, max_retries=0)(timed_call)
             limit = self._in_flight(ray)
             while True:
                 for key, trial in todo:

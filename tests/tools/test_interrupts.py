@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from graspio.tools.runner_journal import load_records
 
 pytestmark = pytest.mark.slow
 
@@ -101,9 +102,9 @@ def test_an_interrupted_experiment_keeps_its_finished_trials(
         stderr=subprocess.PIPE,
         text=True,
     )
-    journal = report / "trials.partial.jsonl"
+    journal = report / "trials.jsonl"
     deadline = time.monotonic() + 300
-    while not (journal.exists() and journal.read_text().strip()):
+    while not (journal.exists() and load_records(journal)):
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "no trial finished in 300 s"
         time.sleep(0.05)
@@ -119,11 +120,12 @@ def test_an_interrupted_experiment_keeps_its_finished_trials(
     assert summary["interrupted"] is True
     assert summary["planned_trials"] == 12
     kept = json.loads((report / "trials.json").read_text())
-    journaled = [json.loads(line) for line in journal.read_text().splitlines()]
+    journaled = [row["record"] for row in load_records(journal)]
     assert 1 <= len(kept) == summary["finished_trials"] < 12
     assert {(r["config"], r["index"], r["reactive"]) for r in kept} == {
         (r["config"], r["index"], r["reactive"]) for r in journaled
     }
+    assert "--resume" in err.splitlines()[-2]
     assert json.loads(out)["interrupted"] is True
 
 
