@@ -10,7 +10,7 @@ SIGTERM) ends every trial under way at once and every process the engine started
   get SIGTERM from the kernel if the parent dies without doing so);
 - ``ray`` cancels its tasks (``force=True`` kills the workers running them), then shuts down the
   local Ray it started; a cluster it joined (``--address``) is only disconnected from, never
-  stopped.
+  stopped, and a Ray session this process already had is left as it was.
 
 ``ray`` is imported only when that engine is chosen; it comes with ``pip install "graspio[ray]"``.
 """
@@ -145,7 +145,12 @@ class RayEngine:
         cpus = "" if self.workers is None else f", {self.workers} worker(s)"
         return f"ray engine on {where}{cpus}"
 
-    def _init(self, ray: Any) -> None:
+    def _init(self, ray: Any) -> bool:
+        """Start or join Ray; True when this engine owns the session (it must shut it down).
+        A Ray this process already runs (a notebook's, a test module's) is joined, not owned."""
+        if ray.is_initialized():
+            self.startup_s = 0.0
+            return False
         started = time.perf_counter()
         with _signals_kept():
             if self.address is not None:
@@ -160,6 +165,7 @@ class RayEngine:
                     configure_logging=False,
                 )
         self.startup_s = time.perf_counter() - started
+        return True
 
     def _in_flight(self, ray: Any) -> int:
         """Tasks kept submitted: twice the CPUs, so every CPU has the next trial queued, while
@@ -171,9 +177,10 @@ class RayEngine:
         ray = import_ray()
         pending: dict[Any, str] = {}
         todo = iter(items)
+        owned = not ray.is_initialized()
         try:
             # Inside the try: a Ctrl-C while Ray starts still shuts down what it started.
-            self._init(ray)
+            owned = self._init(ray)
             remote = ray.remote(num_cpus=1, max_retries=0)(timed_call)
             limit = self._in_flight(ray)
             while True:
@@ -191,11 +198,12 @@ class RayEngine:
         finally:
             for ref in pending:
                 ray.cancel(ref, force=True)
-            started = time.perf_counter()
-            # A local Ray of our own is stopped with its processes; from a joined cluster the
-            # driver only disconnects.
-            ray.shutdown()
-            self.shutdown_s = time.perf_counter() - started
+            if owned:
+                started = time.perf_counter()
+                # A local Ray of our own is stopped with its processes; from a cluster joined
+                # by address the driver only disconnects, and it stays up.
+                ray.shutdown()
+                self.shutdown_s = time.perf_counter() - started
 
 
 Engine = LocalEngine | RayEngine

@@ -24,7 +24,7 @@ from typing import Any
 import pytest
 from graspio.tools import cli, runner
 from graspio.tools.regrasp_experiment import experiment, trial_specs
-from graspio.tools.runner_engines import LocalEngine, RayEngine
+from graspio.tools.runner_engines import Engine, LocalEngine, RayEngine
 from graspio.tools.runner_journal import JournalError, load_records
 
 GRASPIO = [sys.executable, "-m", "graspio.tools"]
@@ -164,6 +164,39 @@ def test_ray_missing_is_a_usage_error(tmp_path: Path) -> None:
 
 
 @pytest.fixture(scope="module")
+def ray_session() -> Iterator[Any]:
+    """One local Ray with 2 CPUs (CI's) for the module's in-process Ray tests; the engine joins
+    it and leaves it up. Made before the leak check's snapshot: Ray's own threads and fds
+    (gRPC, its event loops) are the session's, not a test's."""
+    import ray  # noqa: PLC0415
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    # Ray workers cannot import a test module by name: send this one's functions by value.
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # type: ignore[no-untyped-call]
+    # Warm up: Ray connects to its workers when it first sends them tasks, and keeps those
+    # sockets for the session; made here, they are the session's, not a test's.
+    ray.get([ray.remote(square).remote(n) for n in range(8)])
+    yield ray
+    ray.shutdown()
+
+
+@pytest.mark.slow
+def test_a_pure_experiment_gives_the_same_journal_on_every_engine(
+    tmp_path: Path, ray_session: Any
+) -> None:
+    engines: dict[str, Engine] = {"one": LocalEngine(1), "two": LocalEngine(2), "ray": RayEngine(2)}
+    rows = {}
+    for name, engine in engines.items():
+        runner.run(pure(7), engine, journal=tmp_path / f"{name}.jsonl", progress=False)
+        rows[name] = _sorted_rows(tmp_path / f"{name}.jsonl")
+        assert len(rows[name]) == 7
+    assert rows["one"] == rows["two"] == rows["ray"]
+    pids = {row["run"]["pid"] for row in load_records(tmp_path / "ray.jsonl")}
+    assert os.getpid() not in pids  # run in Ray's workers
+    assert ray_session.is_initialized()  # a session the engine joined is left up
+
+
+@pytest.fixture(scope="module")
 def small() -> runner.Experiment[Any]:
     specs = trial_specs(5, 1, objects=["o0"], configs=["z 10 %", "y 10 %"])
     return experiment(specs, seed=5, trials=1)
@@ -180,7 +213,7 @@ def _sorted_rows(journal: Path) -> list[tuple[str, dict[str, Any]]]:
 
 @pytest.mark.slow
 def test_one_and_two_local_workers_and_ray_give_the_same_records(
-    tmp_path: Path, small: runner.Experiment[Any], local_one: runner.Outcome
+    tmp_path: Path, small: runner.Experiment[Any], local_one: runner.Outcome, ray_session: Any
 ) -> None:
     two = runner.run(small, LocalEngine(2), journal=tmp_path / "two.jsonl", progress=False)
     assert two.records == local_one.records
@@ -190,10 +223,7 @@ def test_one_and_two_local_workers_and_ray_give_the_same_records(
     on_ray = runner.run(small, engine, journal=tmp_path / "ray.jsonl", progress=False)
     assert on_ray.records == local_one.records
     assert _sorted_rows(tmp_path / "ray.jsonl") == _sorted_rows(tmp_path / "two.jsonl")
-    assert engine.startup_s is not None and engine.shutdown_s is not None
-    import ray  # noqa: PLC0415
-
-    assert not ray.is_initialized()  # the local Ray it started is gone
+    assert engine.startup_s == 0.0 and engine.shutdown_s is None  # joined, not started
 
 
 def _descendants(pid: int) -> set[int]:
