@@ -18,6 +18,9 @@ the other buses send (as every node on a CAN bus does; a bus sees its own only w
   time, and a recv that times out has moved time to its deadline. A recv that could only end by
   itself (``timeout=None``, no event pending) raises `SimulatedDeadlockError` instead of hanging.
 
+The registry and both waits are the in-process endpoint core's
+(`graspio.emulators.hosts.endpoints`), the same as the serial scheme's.
+
 Message timestamps are the endpoint's clock at collection (monotonic seconds, or simulated time),
 not ``time.time()``. The registry is process-global like the serial one (`inprocess`): unpublish
 what you publish, or use `publishing_can`; `published_can` lets a fixture check for leaks.
@@ -27,9 +30,7 @@ from __future__ import annotations
 
 import logging
 import math
-import re
 import threading
-import time
 import weakref
 from collections import deque
 from collections.abc import Iterator, Sequence
@@ -39,7 +40,15 @@ from typing import Any
 
 import can
 from graspio.emulators.can_device import CanDevice
-from graspio.emulators.hosts.inprocess import SimulatedDeadlockError, SteppableClock
+from graspio.emulators.hosts.endpoints import (
+    MAX_WALL_WAIT_S,
+    EndpointExistsError,
+    EndpointRegistry,
+    PublishedEndpoint,
+    SimulatedDeadlockError,
+    SteppableClock,
+    UnknownEndpointError,
+)
 from graspio.protocols.can_frame import CanFrame
 from graspio.protocols.errors import GraspioError
 
@@ -49,6 +58,7 @@ __all__ = [
     "CanEndpoint",
     "CanEndpointNotFoundError",
     "CanEndpointUnpublishedError",
+    "EndpointExistsError",
     "GraspioCanBus",
     "InProcessCanError",
     "SimulatedDeadlockError",
@@ -62,10 +72,9 @@ __all__ = [
 INTERFACE = "graspio"
 """The python-can interface name (the entry point's key)."""
 
-MAX_WAIT_S = 0.5
-"""Longest single wall-clock sleep inside ``recv``: bounds how late a missed wake-up is noticed."""
+MAX_WAIT_S = MAX_WALL_WAIT_S
+"""Longest single wall-clock sleep inside ``recv`` (the core's bound, kept under its old name)."""
 
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _log = logging.getLogger(__name__)
 
 
@@ -73,7 +82,7 @@ class InProcessCanError(GraspioError, can.CanError):
     """An in-process CAN bus could not be opened or used (also a python-can `CanError`)."""
 
 
-class CanEndpointNotFoundError(InProcessCanError, can.CanInitializationError):
+class CanEndpointNotFoundError(InProcessCanError, can.CanInitializationError, UnknownEndpointError):
     """No CAN endpoint is published under the channel's name."""
 
 
@@ -82,20 +91,10 @@ class CanEndpointUnpublishedError(InProcessCanError, can.CanOperationError):
 
 
 @dataclass(eq=False)
-class CanEndpoint:
-    """An emulated bus and the time it lives on. ``cond`` guards every device call."""
+class CanEndpoint(PublishedEndpoint[CanDevice]):
+    """An emulated bus published for python-can, with the buses open on it."""
 
-    name: str
-    device: CanDevice
-    clock: SteppableClock | None = None
-    published: bool = True
     buses: list[GraspioCanBus] = field(default_factory=list)
-    cond: threading.Condition = field(
-        default_factory=lambda: threading.Condition(threading.RLock())
-    )
-
-    def now(self) -> float:
-        return self.clock.now() if self.clock is not None else time.monotonic()
 
     def collect(self, now: float) -> None:
         """Bring the device to ``now`` and hand the frames due to every open bus."""
@@ -105,8 +104,10 @@ class CanEndpoint:
                 bus._deliver(frame, now)
 
 
-_lock = threading.Lock()
-_endpoints: dict[str, CanEndpoint] = {}
+_registry: EndpointRegistry[CanEndpoint] = EndpointRegistry(
+    "CAN endpoint", CanEndpointNotFoundError
+)
+_lock = threading.Lock()  # guards the open buses
 _open_buses: weakref.WeakSet[GraspioCanBus] = weakref.WeakSet()
 
 
@@ -116,15 +117,7 @@ def publish_can(name: str, device: CanDevice, *, clock: SteppableClock | None = 
     ``clock`` None: buses run on the wall clock and ``recv`` sleeps. A `SteppableClock`: buses
     never sleep; a waiting ``recv`` advances it to the device's next event or its deadline.
     """
-    if not _NAME.fullmatch(name):
-        raise ValueError(
-            f"CAN endpoint name {name!r} must be letters, digits, '_', '.', '-' (not starting"
-            " with a punctuation mark)"
-        )
-    with _lock:
-        if name in _endpoints:
-            raise ValueError(f"a CAN endpoint named {name!r} is already published")
-        _endpoints[name] = CanEndpoint(name, device, clock)
+    _registry.publish(CanEndpoint(name, device, clock))
 
 
 def unpublish_can(name: str) -> None:
@@ -132,12 +125,7 @@ def unpublish_can(name: str) -> None:
 
     Unpublishing a name that is not published does nothing.
     """
-    with _lock:
-        endpoint = _endpoints.pop(name, None)
-    if endpoint is not None:
-        with endpoint.cond:
-            endpoint.published = False
-            endpoint.cond.notify_all()
+    _registry.unpublish(name)
 
 
 @contextmanager
@@ -154,8 +142,7 @@ def publishing_can(
 
 def published_can() -> tuple[str, ...]:
     """Names published now, sorted (tests assert none leaked)."""
-    with _lock:
-        return tuple(sorted(_endpoints))
+    return _registry.names()
 
 
 def open_can_buses() -> tuple[GraspioCanBus, ...]:
@@ -211,13 +198,7 @@ class GraspioCanBus(can.BusABC):
         **kwargs: object,
     ) -> None:
         name = str(channel)
-        with _lock:
-            endpoint = _endpoints.get(name)
-            published = sorted(_endpoints)
-        if endpoint is None:
-            raise CanEndpointNotFoundError(
-                f"no in-process CAN endpoint {name!r}: published are {published or 'none'}"
-            )
+        endpoint = _registry.lookup(name)
         if max_queue <= 0:
             raise ValueError(f"max_queue {max_queue} must be positive")
         self._endpoint = endpoint
@@ -306,30 +287,9 @@ class GraspioCanBus(can.BusABC):
                     return self._rx.popleft(), False
                 if now >= deadline:
                     return None, False
-                self._wait(endpoint, now, deadline)
+                endpoint.wait(now, deadline, self.channel_info)
                 self._live()
                 now = endpoint.now()
-
-    def _wait(self, endpoint: CanEndpoint, now: float, deadline: float) -> None:
-        """Let time pass until the device's next event or ``deadline``, whichever is first."""
-        event = endpoint.device.next_event_s()
-        if event is not None and event <= now:
-            event = None  # already collected at `now`: waiting on it again would spin
-        until = deadline if event is None else min(event, deadline)
-        clock = endpoint.clock
-        if clock is None:
-            endpoint.cond.wait(min(until - now, MAX_WAIT_S))
-            return
-        if until == math.inf:
-            raise SimulatedDeadlockError(
-                f"{self.channel_info}: recv(timeout=None) on simulated time with no device event"
-                " pending would never return; give it a timeout"
-            )
-        clock.advance_to(until)
-        if clock.now() < until:
-            raise SimulatedDeadlockError(
-                f"{self.channel_info}: the clock would not advance to {until}"
-            )
 
     def flush_tx_buffer(self) -> None:
         """Nothing to flush: a send reaches the device at once."""

@@ -13,22 +13,29 @@ that name builds a fresh device from the URL's query, for example
 The registry is **process-global**, like python-can's virtual channels: every thread and every
 test in the process sees the same names. Unpublish what you publish (or use `publishing`);
 `published_names` and `factory_kinds` let a test fixture assert that nothing leaked. Nothing is
-registered as an import side effect.
+registered as an import side effect. The registry and the wait on the endpoint's clock are the
+in-process core (`graspio.emulators.hosts.endpoints`), shared with the CAN interface.
 """
 
 from __future__ import annotations
 
-import re
 import threading
-import time
 import urllib.parse
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass
 
 import serial
 from graspio.emulators.device import ByteDevice
+from graspio.emulators.hosts.endpoints import (
+    EndpointExistsError,
+    EndpointRegistry,
+    PublishedEndpoint,
+    SimulatedDeadlockError,
+    SteppableClock,
+    UnknownEndpointError,
+    check_name,
+)
 from graspio.emulators.hosts.uart_line import line_baud_of
 from graspio.protocols.errors import GraspioError
 
@@ -39,6 +46,7 @@ __all__ = [
     "DeviceFactory",
     "Endpoint",
     "EndpointBusyError",
+    "EndpointExistsError",
     "EndpointNotFoundError",
     "EndpointUnpublishedError",
     "InProcessPortError",
@@ -67,16 +75,6 @@ HANDLER_PACKAGE = "graspio.emulators.hosts"
 DEFAULT_POLL_STEP_S = 0.001
 """Simulated time one ``in_waiting`` poll lets pass toward the device's next event (s)."""
 
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
-
-
-class SteppableClock(Protocol):
-    """Simulated time an in-process port advances while a reader waits (a `SimulatedClock`)."""
-
-    def now(self) -> float: ...
-
-    def advance_to(self, t_s: float) -> None: ...
-
 
 DeviceFactory = Callable[[dict[str, list[str]]], tuple[ByteDevice, SteppableClock | None]]
 """Builds a fresh device (and its clock, or None for wall time) from a URL's parsed query."""
@@ -86,7 +84,7 @@ class InProcessPortError(GraspioError, serial.SerialException):  # type: ignore[
     """An in-process port could not be opened or used (also a pyserial `SerialException`)."""
 
 
-class EndpointNotFoundError(InProcessPortError):
+class EndpointNotFoundError(InProcessPortError, UnknownEndpointError):
     """No endpoint is published under the URL's name and no factory builds one."""
 
 
@@ -103,48 +101,23 @@ class InvalidPortUrlError(InProcessPortError):
     that rejected its query."""
 
 
-class SimulatedDeadlockError(GraspioError, RuntimeError):
-    """A read on simulated time that nothing could ever end: no timeout and no device event.
-
-    Not a `SerialException`: it is a bug in the caller (a blocking read in a lock-step run), and
-    transport-error handling must not retry it.
-    """
-
-
 @dataclass(eq=False)
-class Endpoint:
-    """A device and the time it lives on, as ports see it. ``cond`` guards every device call.
+class Endpoint(PublishedEndpoint[ByteDevice]):
+    """A byte device published for serial ports, with its options.
 
     ``baud`` is the device's line rate (a port opened at another rate reads and sends garbage,
     as on a real UART); None: the device has no UART and ignores the rate (USB CDC).
+    ``poll_step_s``: simulated time one ``in_waiting`` poll may let pass.
     """
 
-    name: str
-    device: ByteDevice
-    clock: SteppableClock | None = None
     poll_step_s: float = DEFAULT_POLL_STEP_S
-    published: bool = True
     exclusive_open: bool = False
     baud: int | None = None
-    cond: threading.Condition = field(
-        default_factory=lambda: threading.Condition(threading.RLock())
-    )
-
-    def now(self) -> float:
-        return self.clock.now() if self.clock is not None else time.monotonic()
 
 
-_lock = threading.Lock()
-_endpoints: dict[str, Endpoint] = {}
+_registry: EndpointRegistry[Endpoint] = EndpointRegistry("endpoint", EndpointNotFoundError)
+_lock = threading.Lock()  # guards the factories and pyserial's handler list
 _factories: dict[str, DeviceFactory] = {}
-
-
-def _check_name(name: str) -> None:
-    if not _NAME.fullmatch(name):
-        raise ValueError(
-            f"endpoint name {name!r} must be letters, digits, '_', '.', '-' (not starting with"
-            " a punctuation mark)"
-        )
 
 
 def url_for(name: str) -> str:
@@ -171,17 +144,14 @@ def publish(
     ``poll_step_s`` toward the next event (what a client polling a real line would have slept;
     0 makes ``in_waiting`` never move time).
     """
-    _check_name(name)
+    check_name(name)
     if poll_step_s < 0:
         raise ValueError(f"poll_step_s {poll_step_s} must not be negative")
     if baud is None:
         baud = line_baud_of(device)
     elif baud <= 0:
         raise ValueError(f"baud {baud} must be positive")
-    with _lock:
-        if name in _endpoints:
-            raise ValueError(f"an endpoint named {name!r} is already published")
-        _endpoints[name] = Endpoint(name, device, clock, poll_step_s, baud=baud)
+    _registry.publish(Endpoint(name, device, clock, poll_step_s=poll_step_s, baud=baud))
 
 
 def unpublish(name: str) -> None:
@@ -189,12 +159,7 @@ def unpublish(name: str) -> None:
 
     Unpublishing a name that is not published does nothing.
     """
-    with _lock:
-        endpoint = _endpoints.pop(name, None)
-    if endpoint is not None:
-        with endpoint.cond:
-            endpoint.published = False
-            endpoint.cond.notify_all()
+    _registry.unpublish(name)
 
 
 @contextmanager
@@ -216,8 +181,7 @@ def publishing(
 
 def published_names() -> tuple[str, ...]:
     """Names published now, sorted (tests assert none leaked)."""
-    with _lock:
-        return tuple(sorted(_endpoints))
+    return _registry.names()
 
 
 def register_factory(kind: str, factory: DeviceFactory) -> None:
@@ -226,7 +190,7 @@ def register_factory(kind: str, factory: DeviceFactory) -> None:
     Registering the same factory again does nothing; a different one under a taken kind is an
     error (unregister first).
     """
-    _check_name(kind)
+    check_name(kind, "factory kind")
     with _lock:
         current = _factories.get(kind)
         if current is not None and current is not factory:
@@ -268,7 +232,7 @@ def parse_url(url: str) -> tuple[str, dict[str, list[str]]]:
     name, _, query_text = rest.partition("?")
     name = name.rstrip("/")
     try:
-        _check_name(name)
+        check_name(name)
         query = urllib.parse.parse_qs(query_text, keep_blank_values=True, strict_parsing=True)
     except ValueError as err:
         raise InvalidPortUrlError(f"bad {SCHEME} URL {url!r}: {err}") from err
@@ -279,10 +243,9 @@ def open_endpoint(url: str, *, exclusive: bool = False) -> Endpoint:
     """Resolve ``url`` to the endpoint a port opens: the published one, else a fresh device from
     the factory of that name. An exclusive open holds the endpoint until `close_endpoint`."""
     name, query = parse_url(url)
+    endpoint = _registry.get(name)
     with _lock:
-        endpoint = _endpoints.get(name)
         factory = _factories.get(name) if endpoint is None else None
-        published = sorted(_endpoints)
         kinds = sorted(_factories)
     if endpoint is not None:
         if query:
@@ -300,8 +263,7 @@ def open_endpoint(url: str, *, exclusive: bool = False) -> Endpoint:
         return endpoint
     if factory is None:
         raise EndpointNotFoundError(
-            f"no in-process endpoint {name!r}: published are {published or 'none'}, factories"
-            f" are {kinds or 'none'}"
+            _registry.unknown_message(name, hint=f", factories are {kinds or 'none'}")
         )
     try:
         device, clock = factory(query)
@@ -310,9 +272,7 @@ def open_endpoint(url: str, *, exclusive: bool = False) -> Endpoint:
     except Exception as err:
         raise InvalidPortUrlError(f"{url!r}: the {name!r} factory refused: {err}") from err
     # A factory-built device belongs to the one port that opened it: never in the registry.
-    return Endpoint(
-        name, device, clock, published=True, exclusive_open=exclusive, baud=line_baud_of(device)
-    )
+    return Endpoint(name, device, clock, exclusive_open=exclusive, baud=line_baud_of(device))
 
 
 def close_endpoint(endpoint: Endpoint, *, exclusive: bool) -> None:

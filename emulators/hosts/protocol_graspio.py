@@ -13,11 +13,13 @@ bytes to ``device.receive(data, now)`` at once, and ``read``/``in_waiting`` coll
 ``device.read_output(now)`` releases. How a read waits depends on the endpoint's clock:
 
 - wall clock (no clock published): ``time.monotonic``; the reader sleeps until the device's next
-  event, the deadline, a write from another thread or `cancel_read`;
+  event, the deadline, a write from another thread or `cancel_read` (each sleep at most
+  `graspio.emulators.hosts.endpoints.MAX_WALL_WAIT_S`);
 - a `SteppableClock`: nothing sleeps; the reader calls ``clock.advance_to(min(next event,
   deadline))``, so a read returns exactly at the output's release time, and a read that times out
   has moved time to its deadline. A read that could only end by itself (no timeout, no event)
-  raises `SimulatedDeadlockError` instead of hanging.
+  raises `SimulatedDeadlockError` instead of hanging. Both waits are the endpoint core's
+  (`PublishedEndpoint.wait`), the same as the CAN interface's.
 
 What the port has collected and the client not yet read is bounded, as a tty's receive buffer
 is: at most `RX_CAPACITY` bytes (64 KiB, the Linux tty layer's receive buffer limit,
@@ -35,7 +37,6 @@ from typing import Any
 from graspio.emulators.hosts.inprocess import (
     Endpoint,
     EndpointUnpublishedError,
-    SimulatedDeadlockError,
     close_endpoint,
     open_endpoint,
 )
@@ -161,31 +162,12 @@ class Serial(SerialBase):  # type: ignore[misc]
                 if self._cancel_read:
                     self._cancel_read = False
                     break
-                self._wait(endpoint, now, deadline)
+                endpoint.wait(now, deadline, repr(self._port))
                 self._live()
                 now = endpoint.now()
             data = bytes(self._rx[:size])
             del self._rx[:size]
         return data
-
-    def _wait(self, endpoint: Endpoint, now: float, deadline: float) -> None:
-        """Let time pass until the device's next event or ``deadline``, whichever is first."""
-        event = endpoint.device.next_event_s()
-        if event is not None and event <= now:
-            event = None  # already collected at `now`: waiting on it again would spin
-        until = deadline if event is None else min(event, deadline)
-        clock = endpoint.clock
-        if clock is None:
-            endpoint.cond.wait(None if until == math.inf else until - now)
-            return
-        if until == math.inf:
-            raise SimulatedDeadlockError(
-                f"{self._port!r}: a read with timeout=None on simulated time, and no device event"
-                " pending, would never return; give the port a timeout"
-            )
-        clock.advance_to(until)
-        if clock.now() < until:
-            raise SimulatedDeadlockError(f"{self._port!r}: the clock would not advance to {until}")
 
     @property
     def in_waiting(self) -> int:
