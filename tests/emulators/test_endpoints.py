@@ -71,7 +71,7 @@ def test_a_simulated_wait_ignores_an_event_already_due() -> None:
 def test_a_simulated_wait_nothing_could_end_is_a_deadlock_not_a_hang() -> None:
     clock = SimulatedClock(start_s=0.0)
     endpoint = _endpoint(None, clock)
-    with endpoint.cond, pytest.raises(SimulatedDeadlockError, match="the-waiter.*timeout"):
+    with endpoint.cond, pytest.raises(SimulatedDeadlockError, match=r"the-waiter.*timeout"):
         endpoint.wait(0.0, math.inf, "the-waiter")
     assert clock.now() == 0.0
     assert not isinstance(SimulatedDeadlockError("x"), (serial.SerialException, OSError))
@@ -153,9 +153,13 @@ def test_both_schemes_raise_the_core_errors_in_their_own_families() -> None:
     assert issubclass(can_interface.CanEndpointNotFoundError, UnknownEndpointError)
     assert issubclass(can_interface.CanEndpointNotFoundError, GraspioError)
     device = _Timed()
-    with inprocess.publishing("twice", device):  # type: ignore[arg-type]
-        with pytest.raises(EndpointExistsError):
-            inprocess.publish("twice", device)  # type: ignore[arg-type]
-    with can_interface.publishing_can("twice", device):  # type: ignore[arg-type]
-        with pytest.raises(EndpointExistsError):
-            can_interface.publish_can("twice", device)  # type: ignore[arg-type]
+    with (
+        inprocess.publishing("twice", device),  # type: ignore[arg-type]
+        pytest.raises(EndpointExistsError),
+    ):
+        inprocess.publish("twice", device)  # type: ignore[arg-type]
+    with (
+        can_interface.publishing_can("twice", device),  # type: ignore[arg-type]
+        pytest.raises(EndpointExistsError),
+    ):
+        can_interface.publish_can("twice", device)  # type: ignore[arg-type]
