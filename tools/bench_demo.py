@@ -35,11 +35,11 @@ _HOG = "while True: pass"
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="graspio-bench-demo-") as tmp:
-        quiet = [_run_demo(Path(tmp) / f"quiet-{i}") for i in _progress("quiet", args.runs)]
+        quiet = [_run_demo(Path(tmp), f"quiet-{i}") for i in _progress("quiet", args.runs)]
         loaded = []
         with _hogs(args.hogs if args.loaded_runs else 0):
             for i in _progress("loaded", args.loaded_runs):
-                loaded.append(_run_demo(Path(tmp) / f"loaded-{i}"))
+                loaded.append(_run_demo(Path(tmp), f"loaded-{i}"))
     everything = quiet + loaded
     causes = Counter(r["cause"] for r in everything if not r["success"])
     rate_loaded = _rate(loaded)
@@ -55,6 +55,11 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
         "world_skipped_steps": sum(r["world_skipped_steps"] for r in everything),
         "stale_frames_refused": sum(r["stale_frames_refused"] for r in everything),
         "failure_causes": dict(causes),
+        "failures": [
+            {"run": r["run"], "cause": r["cause"], "said": r.get("said", [])[-2:]}
+            for r in everything
+            if not r["success"]
+        ],
         "targets": {"success_rate_loaded": {"at_least": TARGET_LOADED}} if loaded else {},
     }
 
@@ -69,8 +74,9 @@ def _progress(label: str, n: int) -> Iterator[int]:
         yield i
 
 
-def _run_demo(report: Path) -> dict[str, Any]:
+def _run_demo(folder: Path, run: str) -> dict[str, Any]:
     """One ``graspio demo`` in its own process; its summary, or a failure saying why."""
+    report = folder / run
     cmd = [sys.executable, "-m", "graspio.tools", "demo", "--report", str(report)]
     proc = subprocess.Popen(
         cmd,
@@ -82,19 +88,21 @@ def _run_demo(report: Path) -> dict[str, Any]:
         _, err = proc.communicate(timeout=RUN_TIMEOUT_S)
     except subprocess.TimeoutExpired:
         _end(proc)
-        return _failed("timeout")
+        return _failed(run, "timeout")
     finally:
         _end(proc)
     summary_path = report / "summary.json"
     if not summary_path.exists():
         tail = err.decode(errors="replace").strip().splitlines()[-1:] or ["no output"]
-        return _failed(f"exit {proc.returncode}: {tail[0][:200]}")
+        return _failed(run, f"exit {proc.returncode}: {tail[0][:200]}")
     summary: dict[str, Any] = json.loads(summary_path.read_text(encoding="utf-8"))
+    summary["run"] = run
     return summary
 
 
-def _failed(cause: str) -> dict[str, Any]:
+def _failed(run: str, cause: str) -> dict[str, Any]:
     return {
+        "run": run,
         "success": False,
         "cause": cause,
         "world_max_behind_ms": 0.0,

@@ -65,6 +65,7 @@ def write_report(
         "world_fault": None if fault is None else str(fault),
         "correction": correction,
         "stale_frames_refused": 0 if report is None else report.stale_frames_refused,
+        "said": list(told.lines),
         **lag,
         "wall_s": round(wall_s, 1),
     }

@@ -49,6 +49,9 @@ def test_one_loaded_demo_is_counted_with_its_lag_and_judged() -> None:
     assert result.returncode == (0 if target["met"] else 3)
     assert figures["worst_world_lag_ms"] >= 0.0
     assert sum(figures["failure_causes"].values()) == 1 - figures["successes_loaded"]
+    assert len(figures["failures"]) == 1 - figures["successes_loaded"]
+    for failure in figures["failures"]:  # each says which run and how it ended
+        assert failure["run"] == "loaded-0" and failure["cause"] and failure["said"]
 
 
 @pytest.mark.slow

@@ -32,6 +32,9 @@ def test_demo_regrasps_the_box_and_writes_its_report(tmp_path: Path) -> None:
     assert summary["success"] is True
     assert summary["lift_mm"] >= 190
     assert summary["correction"] is not None
+    assert summary["cause"] == "held" and summary["world_fault"] is None
+    assert summary["said"][-1] == "Success: the re-grasp held."
+    assert summary["world_max_behind_ms"] >= 0 and summary["world_skipped_steps"] >= 0
     assert (out / "tactile-maps.png").stat().st_size > 1000
     assert "tactile-maps.png" in (out / "README.md").read_text()
 
