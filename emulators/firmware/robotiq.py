@@ -5,7 +5,10 @@ Behaviour follows specs/README.md (Robotiq section), which settles robotiq-modbu
 - Reset (rACT 0): gACT 0, gSTA 0, the fault status cleared, latched major faults included.
 - A rising rACT edge runs the activation sweep (gSTA 1, about 1 s: close, then open to the
   model's open count), then gSTA 3. Only rACT 0 loses the activation.
-- rGTO 1 (a rising edge, or a new rPR while it is set) starts a go-to: gGTO 1, gPR = rPR, gOBJ 0,
+- gPR echoes rPR as soon as a command is taken, go or no go (the manual's FC23 example answers
+  gPR 0xE6 with gGTO 0; gPR "tells that the command was well received", reference §2.5, §3.2),
+  except under a latched major fault, which takes no command until a reset.
+- rGTO 1 (a rising edge, or a new rPR while it is set) starts a go-to: gGTO 1, gOBJ 0,
   motion at the rSP speed under the rFR force; gOBJ 2 / 1 when the plant stops the jaws while
   closing / opening, 3 at the target. rGTO 0 holds where the jaws are. After a contact the jaws
   stay put until rPR changes, rGTO is cleared and set again, or rFR rises (then they push on).
@@ -233,10 +236,12 @@ class RobotiqFirmware:
         return index
 
     def _block_base(self, address: int, count: int) -> int:
+        # The server has checked the count against the protocol's maximum (03); a range that
+        # starts in a block and runs past its end is an address error (02, Modbus §6.3).
         for base in (COMMAND_ADDRESS, STATUS_ADDRESS):
             if base <= address < base + BLOCK_REGISTERS:
-                if not 1 <= count <= BLOCK_REGISTERS:
-                    raise IllegalValueError(f"{count} registers; a block holds {BLOCK_REGISTERS}")
+                if count < 1:
+                    raise IllegalValueError(f"{count} registers; a request carries at least one")
                 if address + count > base + BLOCK_REGISTERS:
                     raise IllegalAddressError(f"0x{address:04X}+{count} runs past the block")
                 return base
@@ -291,6 +296,10 @@ class RobotiqFirmware:
             # "Clear rACT to reset the Gripper and clear fault status", even if it was set again
             # before this update saw it. A fault raised after the last reset stays latched.
             self._major = None
+        if self._major is None:
+            # "The command was well received", before and without any go; a latched major
+            # fault takes no command until a reset, so it echoes none.
+            motion.requested = command.rPR
         if not command.rACT:
             self._mode = _Mode.RESET
             motion.halt()

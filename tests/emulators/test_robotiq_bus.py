@@ -57,7 +57,8 @@ def test_exception_replies_when_enabled() -> None:
     cases: list[tuple[Request, int, int]] = [
         (ReadRegisters(FC03, STATUS_ADDRESS + 6, 3), 0x03, 0x02),
         (ReadRegisters(FC04, 0x0000, 1), 0x04, 0x02),
-        (ReadRegisters(FC03, COMMAND_ADDRESS, 9), 0x03, 0x03),
+        # a count the protocol allows that runs past the 8-register block: 02, not 03
+        (ReadRegisters(FC03, COMMAND_ADDRESS, 9), 0x03, 0x02),
         (WriteMultipleRegisters(STATUS_ADDRESS, (0,)), 0x10, 0x02),
         (ReadWriteRegisters(STATUS_ADDRESS, 3, STATUS_ADDRESS, (1,)), 0x17, 0x02),
     ]

@@ -188,7 +188,9 @@ class RobotiqRules(RuleBasedStateMachine):
         ticked = now - self.last_change_s >= DT + EPS  # the firmware has seen the last change
 
         assert spec.open_count <= status.gPO <= spec.closed_count
-        if status.gOBJ == 3:
+        if status.gOBJ == 3 and status.gGTO:
+            # At the target of the go in force; with rGTO 0, gPR echoes a newer rPR that no go
+            # has taken (reference §3.2), while gOBJ still reports the last go.
             assert status.gPO == spec.target_count(status.gPR)
         if status.gSTA == 3 and ticked:
             # Only after a rising edge plus the activation, with no reset since (one update of
