@@ -40,6 +40,19 @@ class ByteDevice(Protocol):
         ...
 
 
+class HeldBytes(Protocol):
+    """One bounded side of a line (`InputFifo`, `ReceiveRing`, `OutputQueue`, a firmware's
+    transmit line): its bound, what it has dropped, and what it holds at a time."""
+
+    @property
+    def capacity(self) -> int: ...
+
+    @property
+    def dropped_bytes(self) -> int: ...
+
+    def held(self, now_s: float) -> int: ...
+
+
 @dataclass(frozen=True, slots=True)
 class BufferStats:
     """What a device holds on each side of its line, against its bounds (bytes)."""
@@ -50,6 +63,19 @@ class BufferStats:
     output_bytes: int
     output_capacity: int
     output_dropped: int
+
+    @classmethod
+    def of(cls, rx: HeldBytes, out: HeldBytes, now_s: float) -> BufferStats:
+        """The stats of a receive side and a transmit side at ``now_s``: every firmware's
+        ``buffer_stats`` reads its two buffers the same way."""
+        return cls(
+            rx.held(now_s),
+            rx.capacity,
+            rx.dropped_bytes,
+            out.held(now_s),
+            out.capacity,
+            out.dropped_bytes,
+        )
 
 
 class BoundedDevice(Protocol):
@@ -156,6 +182,10 @@ class ReceiveRing:
     def clear(self) -> None:
         self._bytes.clear()
 
+    def held(self, now_s: float) -> int:
+        """Bytes waiting for the firmware (crossed or not: the ring holds them either way)."""
+        return len(self._bytes)
+
     def __len__(self) -> int:
         return len(self._bytes)
 
@@ -192,6 +222,10 @@ class OutputQueue:
             out += chunks.popleft()[1]
         self.held_bytes -= len(out)
         return bytes(out)
+
+    def held(self, now_s: float) -> int:
+        """Bytes queued and not yet collected (due or not)."""
+        return self.held_bytes
 
     def next_ready_s(self) -> float | None:
         return self._chunks[0][0] if self._chunks else None

@@ -136,15 +136,7 @@ class BusPirateBridge:
         return self._out.next_ready_s()
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, out = self._rx, self._out
-        return BufferStats(
-            rx.held(now_s),
-            rx.capacity,
-            rx.dropped_bytes,
-            out.held_bytes,
-            out.capacity,
-            out.dropped_bytes,
-        )
+        return BufferStats.of(self._rx, self._out, now_s)
 
     # -- the firmware --------------------------------------------------------------------------
     def _reply(self, data: bytes) -> None:

@@ -219,15 +219,7 @@ class FramedBoard:
         return self._line.pop_due(now_s)
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, line = self._input, self._line
-        return BufferStats(
-            rx.held(now_s),
-            rx.capacity,
-            rx.dropped_bytes,
-            line.backlog_bytes(now_s),
-            line.capacity,
-            line.dropped_bytes,
-        )
+        return BufferStats.of(self._input, self._line, now_s)
 
     def next_event_s(self) -> float | None:
         internal = self._next_internal()

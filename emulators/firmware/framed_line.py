@@ -52,6 +52,10 @@ class Line:
             return 0
         return math.ceil(self.waiting_s(t_s) / self.byte_s - 1e-9)
 
+    def held(self, now_s: float) -> int:
+        """The transmit buffer's fill at ``now_s`` (`backlog_bytes`), for `BufferStats`."""
+        return self.backlog_bytes(now_s)
+
     def _schedule(self, chunk: _Chunk) -> None:
         chunk.seq, self.next_seq = self.next_seq, (self.next_seq + 1) & 0xFFFF
         chunk.data = encode_frame(chunk.type, chunk.seq, chunk.payload)

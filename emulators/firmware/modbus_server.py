@@ -202,15 +202,7 @@ class ModbusRtuServer(Generic[SlaveT]):
         return self._output.next_ready_s()
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, out = self._input, self._output
-        return BufferStats(
-            rx.held(now_s),
-            rx.capacity,
-            rx.dropped_bytes,
-            out.held_bytes,
-            out.capacity,
-            out.dropped_bytes,
-        )
+        return BufferStats.of(self._input, self._output, now_s)
 
     # -- serving -------------------------------------------------------------------------------
 

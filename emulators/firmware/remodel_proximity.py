@@ -39,16 +39,20 @@ The ``fast`` profile divides every PIC duration by 10 and runs the chips' ``fast
 from __future__ import annotations
 
 from collections.abc import Generator, Sequence
-from dataclasses import dataclass, replace
 
 from graspio.emulators.device import BufferStats, OutputQueue, ReceiveRing
+from graspio.emulators.firmware.remodel_pic import (
+    PicHangError,
+    PicI2cRoutines,
+    ProximityTiming,
+    proximity_timing,
+)
 from graspio.emulators.firmware.vl6180x import VL6180XChip
 from graspio.emulators.i2c_bus import EmulatedI2CBus
 from graspio.emulators.range_plant import NoTargetPlant, RangePlant
 from graspio.protocols import vl6180x as reg
 from graspio.protocols.remodel import (
     BAUD,
-    BYTE_BITS,
     MAX_PROXIMITY_SENSORS,
     POLL_COUNT,
     POLL_DATA,
@@ -77,65 +81,18 @@ SETUP_WRITES: tuple[tuple[int, int], ...] = (
 )
 """VL6180X_SetupRegisters, in the source's order."""
 RX_BUFFER_BYTES = 8
+"""The MCC EUSART driver's receive ring buffer."""
 OUTPUT_CAPACITY = 1024
 """Replies waiting for the host (bytes): the firmware answers one poll at a time, so at most
 one reply is on the line; the rest is what the host has not collected."""
 _INTERRUPT_NEW_SAMPLE_BIT = 0x04  # the source tests bit 2, not the field == 4
 
 
-@dataclass(frozen=True)
-class ProximityTiming:
-    """PIC-side durations (s); the chips have their own profile, ``chip``."""
-
-    byte_s: float = BYTE_BITS / BAUD
-    i2c_bit_s: float = 1e-5
-    op_delay_s: float = 50e-6
-    ce_low_s: float = 5e-3
-    ce_high_s: float = 5e-3
-    chip: str = "reference"
-
-    @property
-    def i2c_byte_s(self) -> float:
-        return 9 * self.i2c_bit_s
-
-    @property
-    def write_register_s(self) -> float:
-        return 8 * self.op_delay_s + 4 * self.i2c_byte_s + 2 * self.i2c_bit_s
-
-    @property
-    def read_register_s(self) -> float:
-        return 10 * self.op_delay_s + 5 * self.i2c_byte_s + 4 * self.i2c_bit_s
-
-
-def proximity_timing(profile: str | ProximityTiming) -> ProximityTiming:
-    """``"reference"``, ``"fast"`` (PIC durations / 10, chips "fast") or a `ProximityTiming`."""
-    if isinstance(profile, ProximityTiming):
-        return profile
-    ref = ProximityTiming()
-    if profile == "reference":
-        return ref
-    if profile == "fast":
-        return replace(
-            ref,
-            byte_s=ref.byte_s / 10,
-            i2c_bit_s=ref.i2c_bit_s / 10,
-            op_delay_s=ref.op_delay_s / 10,
-            ce_low_s=ref.ce_low_s / 10,
-            ce_high_s=ref.ce_high_s / 10,
-            chip="fast",
-        )
-    raise ValueError(f"unknown timing profile {profile!r}: 'reference' or 'fast'")
-
-
-class _PicHangError(Exception):
-    """The PIC entered a loop it never leaves."""
-
-
 _RX = object()  # what the program yields to wait for a received byte
 _Program = Generator[object, int | None, None]
 
 
-class RemodelProximityFirmware:
+class RemodelProximityFirmware(PicI2cRoutines):
     """The proximity finger as a `ByteDevice`; ``start_s`` is power-up on the host's clock.
 
     ``sensors``: how many chips are fitted, on the first CE lines, or the CE pins that have one
@@ -222,10 +179,7 @@ class RemodelProximityFirmware:
         return self._rx.dropped_bytes
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, out = self._rx, self._out
-        return BufferStats(
-            len(rx), rx.capacity, rx.dropped_bytes, out.held_bytes, out.capacity, out.dropped_bytes
-        )
+        return BufferStats.of(self._rx, self._out, now_s)
 
     def read_output(self, now_s: float) -> bytes:
         self.advance_to(now_s)
@@ -257,7 +211,7 @@ class RemodelProximityFirmware:
     def _step(self, value: int | None) -> None:
         try:
             request = self._program.send(value)
-        except _PicHangError as hang:
+        except PicHangError as hang:
             self.hung, self.hang_reason = True, str(hang)
             return
         except StopIteration:  # pragma: no cover - the main loop never ends
@@ -322,72 +276,10 @@ class RemodelProximityFirmware:
             readings.append((status >> 4, range_mm))
         return readings
 
-    def _wait_bit(self, address: int, index: int, bit: int) -> Generator[object, int | None, int]:
-        """``do { v = read } while (!(v & bit))``: no timeout, as in the source."""
-        while True:
-            value, ok = yield from self._read_register(address, index)
-            if not ok:
-                raise _PicHangError(
-                    f"the chip at {address & 0x7F:#04x} stopped acknowledging while the firmware"
-                    f" waited on register {index:#05x}: it spins for ever (reference §1.10)"
-                )
-            if value & bit:
-                return value
-
-    def _read_register(
-        self, address: int, index: int
-    ) -> Generator[object, int | None, tuple[int, bool]]:
-        """VL6180X_ReadRegister: index write, STOP, START, one byte. (value, acknowledged);
-        a NACKed address gives (0, False), as the source returns 0 with its error flag."""
-        t, bus, target = self.timing, self.bus, _on_wire(address)
-        d, bit, byte = t.op_delay_s, t.i2c_bit_s, t.i2c_byte_s
-        yield 2 * d + bit + byte  # open, START, address+W
-        if not bus.start(target << 1, self._t):
-            bus.stop(self._t)
-            yield bit + d  # gives up after I2C_TIMEOUT polls of the NACK flag, STOP, close
-            return 0, False
-        yield 2 * d + 2 * byte
-        for part in reg.encode_index(index):
-            if not bus.send(part, self._t):
-                raise _PicHangError(f"the chip at {target:#04x} refused an index byte")
-        bus.stop(self._t)
-        yield 3 * d + 2 * bit + 2 * byte  # STOP, START, address+R, the data byte
-        bus.start(target << 1 | 1, self._t)  # this ACK is not checked
-        value = bus.receive(ack=False, now=self._t)  # the idle bus (0xFF) if nobody answers
-        bus.stop(self._t)
-        yield 3 * d + bit
-        return value, True
-
-    def _write_register(
-        self, address: int, index: int, value: int
-    ) -> Generator[object, int | None, bool]:
-        """VL6180X_WriteRegister: False when the address is NACKed (the source ignores it)."""
-        t, bus, target = self.timing, self.bus, _on_wire(address)
-        d, bit, byte = t.op_delay_s, t.i2c_bit_s, t.i2c_byte_s
-        yield 2 * d + bit + byte  # open, START, address+W
-        if not bus.start(target << 1, self._t):
-            bus.stop(self._t)
-            yield bit + d
-            return False
-        yield 3 * d + 3 * byte
-        for part in reg.encode_index(index) + bytes((value,)):
-            if not bus.send(part, self._t):
-                raise _PicHangError(
-                    f"the chip at {target:#04x} refused a byte: the firmware waits on ACK"
-                )
-        bus.stop(self._t)
-        yield 3 * d + bit
-        return True
-
     def _send(self, reply: bytes) -> None:
         start = max(self._t, self._line_free_s)
         self._line_free_s = start + len(reply) * self.timing.byte_s
         self._out.put(self._line_free_s, reply)
-
-
-def _on_wire(address: int) -> int:
-    """The 7-bit address the firmware reaches: it sends ``address << 1`` as a uint8."""
-    return ((address << 1) & 0xFF) >> 1
 
 
 def remodel_proximity(

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 from graspio.emulators.device import BufferStats, OutputQueue, ReceiveRing
 from graspio.emulators.remodel_plants import NoContactTaxelPlant, TaxelPlant
+from graspio.emulators.timing import FAST_FACTOR, select_profile
 from graspio.protocols.remodel import (
     BAUD,
     BYTE_BITS,
@@ -49,10 +50,10 @@ __all__ = [
 ]
 
 RX_BUFFER_BYTES = 8
+"""The MCC EUSART driver's receive ring buffer."""
 OUTPUT_CAPACITY = 1024
 """Replies waiting for the host (bytes): the firmware answers one poll at a time, so at most
 one reply is on the line; the rest is what the host has not collected."""
-"""The MCC EUSART driver's receive ring buffer."""
 
 
 @dataclass(frozen=True)
@@ -68,16 +69,19 @@ class TactileTiming:
         return TACTILE_TAXELS * (self.adc_conversion_s + 2 * self.byte_s)
 
 
+REFERENCE_TIMING = TactileTiming()
+FAST_TIMING = replace(
+    REFERENCE_TIMING,
+    byte_s=REFERENCE_TIMING.byte_s / FAST_FACTOR,
+    adc_conversion_s=REFERENCE_TIMING.adc_conversion_s / FAST_FACTOR,
+)
+TIMING_PROFILES = {"reference": REFERENCE_TIMING, "fast": FAST_TIMING}
+
+
 def tactile_timing(profile: str | TactileTiming) -> TactileTiming:
-    """``"reference"``, ``"fast"`` (durations / 10) or a `TactileTiming`."""
-    if isinstance(profile, TactileTiming):
-        return profile
-    if profile == "reference":
-        return TactileTiming()
-    if profile == "fast":
-        ref = TactileTiming()
-        return replace(ref, byte_s=ref.byte_s / 10, adc_conversion_s=ref.adc_conversion_s / 10)
-    raise ValueError(f"unknown timing profile {profile!r}: 'reference' or 'fast'")
+    """``"reference"``, ``"fast"`` (durations / 10) or a `TactileTiming`; `CommandRangeError`
+    (a ValueError) naming the profiles otherwise."""
+    return select_profile(profile, TIMING_PROFILES, TactileTiming)
 
 
 class RemodelTactileFirmware:
@@ -152,10 +156,7 @@ class RemodelTactileFirmware:
         return self._rx.dropped_bytes
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, out = self._rx, self._out
-        return BufferStats(
-            len(rx), rx.capacity, rx.dropped_bytes, out.held_bytes, out.capacity, out.dropped_bytes
-        )
+        return BufferStats.of(self._rx, self._out, now_s)
 
     def read_output(self, now_s: float) -> bytes:
         self.advance_to(now_s)

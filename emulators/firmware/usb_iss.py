@@ -33,7 +33,7 @@ sources are silent, each marked so a measurement can replace it:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from graspio.emulators.device import BufferStats, InputFifo, OutputQueue
 from graspio.emulators.i2c_bus import EmulatedI2CBus
@@ -154,14 +154,12 @@ class UsbIssBridge:
         self._input.hold_until(self._t)
 
     def buffer_stats(self, now_s: float) -> BufferStats:
-        rx, out = self._input, self._out
-        return BufferStats(
-            rx.held(now_s) + len(self._rx),
-            rx.capacity + COMMAND_CAPACITY,
-            rx.dropped_bytes,
-            out.held_bytes,
-            out.capacity,
-            out.dropped_bytes,
+        # The receive side is the USB FIFO plus the firmware's command buffer behind it.
+        stats = BufferStats.of(self._input, self._out, now_s)
+        return replace(
+            stats,
+            input_bytes=stats.input_bytes + len(self._rx),
+            input_capacity=stats.input_capacity + COMMAND_CAPACITY,
         )
 
     def read_output(self, now_s: float) -> bytes:

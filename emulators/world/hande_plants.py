@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from graspio.emulators.world.engine import GROUP_OBJECT, GROUP_STATIC
-from graspio.emulators.world.hande import (
+from graspio.emulators.world.hande_parts import (
     LINKS,
     TAXEL_COLS,
     TAXEL_PITCH_M,
@@ -207,6 +207,6 @@ class PadTaxelPlant:
 
 
 def finger_range_plant(hand: HandE, finger: str = "left") -> RayRangePlant:
-    """The finger's four ToF sensors (CE index 0..3, see `hande.TOF_SENSORS_M`)."""
+    """The finger's four ToF sensors (CE index 0..3, see `hande_parts.TOF_SENSORS_M`)."""
     sensors = [RaySensor(origin, direction) for origin, direction in TOF_SENSORS_M]
     return RayRangePlant(hand.world, sensors, parent=(hand.body, LINKS[finger].finger))
