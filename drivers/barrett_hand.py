@@ -48,6 +48,7 @@ from graspio.drivers.interfaces import (
     HandState,
     LifecycleState,
 )
+from graspio.drivers.lifecycle import LifecycleMachine
 from graspio.protocols.barrett_properties import FT_TABLE, Cmd, Mode
 from graspio.protocols.barrett_puck import FT_ID, HAND_IDS
 
@@ -78,7 +79,7 @@ class BarrettHand:
         self._link = PuckLink(bus, self._clock, queue_len=queue_len, name=name)
         self._owns_bus = owns_bus
         self._ft_wanted = ft
-        self._lifecycle = LifecycleState.CLOSED
+        self._life = LifecycleMachine(f"the hand on {name!r}")
         self._pucks: dict[int, PuckInfo] = {}
         self._ft_stat: int | None = None
         self._motors: DigitCommander | None = None
@@ -90,11 +91,11 @@ class BarrettHand:
 
     @property
     def lifecycle_state(self) -> LifecycleState:
-        return self._lifecycle
+        return self._life.state
 
     def open(self) -> None:
         """Find the pucks and take the census; `HandCensusError` if this is no whole hand."""
-        if self._lifecycle is not LifecycleState.CLOSED:
+        if not self._life.is_(LifecycleState.CLOSED):
             return
         ids = (*HAND_IDS, FT_ID) if self._ft_wanted is not False else HAND_IDS
         stats = discover(self._link, ids, self.settings.discovery_timeout_s)
@@ -104,13 +105,13 @@ class BarrettHand:
         pucks = census(self._link, stats, self.settings.reply_timeout_s)
         check_hand(pucks)
         self._pucks = pucks
-        self._lifecycle = LifecycleState.OPEN
+        self._life.advance(LifecycleState.OPEN)
 
     def configure(self) -> None:
         """Wake the pucks if they sleep, choose the firmware's table, cap MT, start the pads."""
-        if self._lifecycle is LifecycleState.CONFIGURED:
+        if self._life.is_(LifecycleState.CONFIGURED):
             return
-        self._require(LifecycleState.OPEN, "configure")
+        self._life.check_advance(LifecycleState.CONFIGURED)
         s, link = self.settings, self._link
         asleep = [p for p in HAND_IDS if not self._pucks[p].awake]
         asleep += [FT_ID] if self._ft_stat == 0 else []
@@ -129,32 +130,32 @@ class BarrettHand:
         table = self._pucks[HAND_IDS[0]].table()
         ft = self._ft_stat is not None
         self._motors, self._reader = set_up(link, self._pucks, table, s, ft=ft)
-        self._lifecycle = LifecycleState.CONFIGURED
+        self._life.advance(LifecycleState.CONFIGURED)
 
     def activate(self, *, initialize: bool | None = None, timeout_s: float | None = None) -> None:
         """Accept motion commands (configuring first if needed). ``initialize`` None runs HI
         only if ``configure`` woke the pucks (an awake hand keeps its zero and whatever it
         holds); True always; False never. ``state`` then holds a fresh snapshot."""
         checks.timeout_s_or_none("timeout_s", timeout_s)  # before configure sends anything
-        if self._lifecycle is LifecycleState.OPEN:
+        if self._life.is_(LifecycleState.OPEN):
             self.configure()
-        self._require(LifecycleState.CONFIGURED, "activate")
+        self._life.check_advance(LifecycleState.ACTIVE)
         if initialize or (initialize is None and self._woken):
             self._run_hi(timeout_s)
-        self._lifecycle = LifecycleState.ACTIVE
+        self._life.advance(LifecycleState.ACTIVE)
         self.update()
 
     def deactivate(self) -> None:
         """Hold every digit where it is (MODE 3); still readable."""
-        if self._lifecycle is LifecycleState.ACTIVE:
+        if self._life.is_(LifecycleState.ACTIVE):
             self.stop()
-            self._lifecycle = LifecycleState.CONFIGURED
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def close(self) -> None:
         """Idle the motors (MODE 0) and let go of the bus (shut down with ``owns_bus``, even
         when the idle commands fail). Safe to call twice. Raises only graspio errors: a bus
         that fails to shut down is a `DisconnectedError`, after its port is closed anyway."""
-        if self._lifecycle is LifecycleState.CLOSED:
+        if self._life.is_(LifecycleState.CLOSED):
             self._release_bus()  # never opened, or open() failed: the bus is still ours
             return
         try:
@@ -162,7 +163,7 @@ class BarrettHand:
         except GraspioError:
             pass  # the bus is gone; nothing more can be told to the pucks
         finally:
-            self._lifecycle = LifecycleState.CLOSED
+            self._life.advance(LifecycleState.CLOSED)
             self._motors = self._reader = None
             self._release_bus()
 
@@ -195,8 +196,9 @@ class BarrettHand:
     ) -> HandState:
         """Read positions and the sensors asked for in one pass (`barrett_reader`).
         ``tactile_max_age_s`` also waits (bounded) until every pad's set is at most that old."""
-        if self._reader is None:
-            raise LifecycleError("the hand is not configured; call configure() or activate()")
+        if self._reader is None:  # set by configure, cleared by close
+            self._life.require(LifecycleState.CONFIGURED, LifecycleState.ACTIVE, action="update()")
+            raise LifecycleError(f"{self._life.device} is not configured: call configure()")
         if self._motors is not None:
             self._motors.expire()  # a lapsed velocity is held before the positions are read
         self._last = state = self._reader.read(
@@ -358,16 +360,10 @@ class BarrettHand:
 
     # -- internals ---------------------------------------------------------------------------
 
-    def _require(self, allowed: LifecycleState, action: str) -> None:
-        if self._lifecycle is not allowed:
-            raise LifecycleError(
-                f"cannot {action} from {self._lifecycle.value}; the order is "
-                "open, configure, activate, deactivate, close"
-            )
-
     def _active(self) -> DigitCommander:
-        if self._lifecycle is not LifecycleState.ACTIVE or self._motors is None:
-            raise NotActiveError("the hand is not activated; call activate() before moving it")
+        self._life.require_active("moving it")
+        if self._motors is None:  # set with the reader by configure: never None when active
+            raise NotActiveError(f"{self._life.device} is not set up: call activate()")
         self._motors.expire()  # a lapsed velocity is held before any new command
         return self._motors
 

@@ -27,7 +27,6 @@ from graspio.drivers.errors import (
     DeviceTimeoutError,
     GraspioError,
     LifecycleError,
-    NotActiveError,
     ProtocolError,
 )
 from graspio.drivers.framed_link import (
@@ -38,6 +37,7 @@ from graspio.drivers.framed_link import (
     QueuedFrame,
 )
 from graspio.drivers.interfaces import Clock, LifecycleState, StreamStats
+from graspio.drivers.lifecycle import LifecycleMachine
 from graspio.protocols.framed_messages import (
     BoardError,
     ErrorReport,
@@ -88,7 +88,7 @@ class FramedBoard(Generic[SampleT]):
         )
         self._rate_hz = self._check_rate(rate_hz, self.DEFAULT_MAX_RATE_HZ)
         self._max_rate_hz = self.DEFAULT_MAX_RATE_HZ
-        self._lifecycle = LifecycleState.CLOSED
+        self._life = LifecycleMachine(f"the {self.KIND}")
         self._info: Info | None = None
         self._malformed = 0
         self._resets_seen = 0
@@ -118,7 +118,7 @@ class FramedBoard(Generic[SampleT]):
 
     @property
     def lifecycle_state(self) -> LifecycleState:
-        return self._lifecycle
+        return self._life.state
 
     @property
     def port(self) -> str:
@@ -128,13 +128,14 @@ class FramedBoard(Generic[SampleT]):
     def info(self) -> Info:
         """The board's INFO, read by `open` (no I/O)."""
         if self._info is None:
-            raise LifecycleError(f"the {self.KIND} has not been opened")
+            # The same words as `LifecycleMachine.require_open`: it was never opened.
+            raise LifecycleError(f"the {self.KIND} is closed: call open() before reading its info")
         return self._info
 
     def open(self) -> None:
         """Open the port, check the board's identity (GET_INFO) and stop a stream left running.
         Nothing is configured yet."""
-        if self._lifecycle is not LifecycleState.CLOSED:
+        if not self._life.is_(LifecycleState.CLOSED):
             return
         link = self._link
         link.open()
@@ -153,7 +154,7 @@ class FramedBoard(Generic[SampleT]):
             link.close()
             raise
         self._info = info
-        self._lifecycle = LifecycleState.OPEN
+        self._life.advance(LifecycleState.OPEN)
 
     def configure(self) -> None:
         """Send the configuration (SET_CONFIG) to the board."""
@@ -162,47 +163,47 @@ class FramedBoard(Generic[SampleT]):
     def _configure_with(self, send: Callable[[], None]) -> None:
         """Refuse outside open/configured, then ``send`` the SET_CONFIGs. Subclasses check
         their new values before and store them only after: a refused call changes nothing."""
-        self._require(LifecycleState.OPEN, LifecycleState.CONFIGURED)
+        self._life.check_advance(LifecycleState.CONFIGURED)
         send()
-        self._lifecycle = LifecycleState.CONFIGURED
+        self._life.advance(LifecycleState.CONFIGURED)
 
     def activate(self, rate_hz: int | None = None) -> None:
         """Start the stream (START_STREAM) at ``rate_hz`` (default: the constructor's)."""
         rate = self._rate_hz if rate_hz is None else rate_hz
-        if self._lifecycle is not LifecycleState.CLOSED:
+        if not self._life.is_(LifecycleState.CLOSED):
             self._check_rate(rate, self._max_rate_hz)  # before configure sends anything
-        if self._lifecycle is LifecycleState.OPEN:
+        if self._life.is_(LifecycleState.OPEN):
             self.configure()
-        self._require(LifecycleState.CONFIGURED, LifecycleState.ACTIVE)
+        self._life.check_advance(LifecycleState.ACTIVE)
         self.set_rate(rate, start=True)
-        self._lifecycle = LifecycleState.ACTIVE
+        self._life.advance(LifecycleState.ACTIVE)
 
     def set_rate(self, rate_hz: int, *, start: bool = False) -> None:
         """Change the stream rate; while streaming the board switches at once (START_STREAM)."""
-        self._require_open()
+        self._life.require_open("set_rate()")
         rate_hz = self._check_rate(rate_hz, self._max_rate_hz)
         self._line_load(rate_hz)
-        if start or self._lifecycle is LifecycleState.ACTIVE:
+        if start or self._life.is_(LifecycleState.ACTIVE):
             self._link.request(MessageType.START_STREAM, start_stream(rate_hz))
         self._rate_hz = rate_hz
 
     def deactivate(self) -> None:
         """Stop the stream (STOP_STREAM); frames sent before it stay readable."""
-        if self._lifecycle is LifecycleState.ACTIVE:
+        if self._life.is_(LifecycleState.ACTIVE):
             self._link.request(MessageType.STOP_STREAM)
-            self._lifecycle = LifecycleState.CONFIGURED
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def close(self) -> None:
         """Stop the stream if it runs and close the port. Safe to call twice."""
-        if self._lifecycle is LifecycleState.CLOSED:
+        if self._life.is_(LifecycleState.CLOSED):
             return
         try:
-            if self._lifecycle is LifecycleState.ACTIVE:
+            if self._life.is_(LifecycleState.ACTIVE):
                 self._link.request(MessageType.STOP_STREAM)
         except GraspioError:
             pass  # the board or the port is gone: nothing more can be told to it
         finally:
-            self._lifecycle = LifecycleState.CLOSED
+            self._life.advance(LifecycleState.CLOSED)
             self._link.close()
 
     def __enter__(self) -> Self:
@@ -234,7 +235,7 @@ class FramedBoard(Generic[SampleT]):
 
     def ping(self, payload: bytes = b"") -> None:
         """A round trip (PING, PONG echoing ``payload``): the board is alive. Any state."""
-        self._require_open()
+        self._life.require_open("ping()")
         reply = self._link.request(MessageType.PING, payload)
         if reply.payload != payload:
             raise ProtocolError(f"PONG from {self.port!r} did not echo the PING's payload")
@@ -252,19 +253,19 @@ class FramedBoard(Generic[SampleT]):
             if timeout_s is None
             else checks.finite_non_negative("timeout_s", timeout_s)
         )
-        self._require_open()
+        self._life.require_open("read()")
         link = self._link
         deadline = link.clock.now() + bound
         while True:
             if not link.queued:
                 self._check_reset()  # a reset reported while nobody was reading
-            active = self._lifecycle is LifecycleState.ACTIVE
+            active = self._life.is_(LifecycleState.ACTIVE)
             wait = max(0.0, deadline - link.clock.now()) if active else 0.0
             queued = link.next_frame(wait)
             if queued is None:
                 self._check_reset()
                 if not active:
-                    raise NotActiveError(f"the {self.KIND} is not streaming; call activate()")
+                    self._life.require_active("reading a stream")
                 raise DeviceTimeoutError(
                     f"{self.KIND} on {link.port_name!r}: no stream frame within {bound:.3g} s "
                     f"(streaming at {self._rate_hz} Hz)"
@@ -275,7 +276,7 @@ class FramedBoard(Generic[SampleT]):
 
     def read_all(self) -> list[SampleT]:
         """Every sample that has arrived and not been delivered, oldest first (no waiting)."""
-        self._require_open()
+        self._life.require_open("read_all()")
         samples = []
         for queued in self._link.drain():
             sample = self._sample(queued)
@@ -299,9 +300,9 @@ class FramedBoard(Generic[SampleT]):
         if resets == self._resets_seen:
             return
         self._resets_seen = resets
-        if self._lifecycle is LifecycleState.CLOSED:
+        if self._life.is_(LifecycleState.CLOSED):
             return
-        self._lifecycle = LifecycleState.OPEN  # the board came back with its defaults
+        self._life.advance(LifecycleState.OPEN)  # the board came back with its defaults
         raise DeviceFaultError(
             f"the {self.KIND} on {self.port!r} reset (brown-out): its stream and configuration "
             "are gone; call activate() again",
@@ -310,7 +311,7 @@ class FramedBoard(Generic[SampleT]):
         )
 
     def _set_config(self, key: int, value: int) -> None:
-        self._require_open()
+        self._life.require_open("configuring it")
         self._link.request(MessageType.SET_CONFIG, set_config(key, value))
 
     def _line_load(self, rate_hz: int) -> float:
@@ -333,14 +334,3 @@ class FramedBoard(Generic[SampleT]):
     def _check_rate(self, rate_hz: object, max_rate_hz: int) -> int:
         """A stream rate in whole hertz (the wire's u16), 1..the board's maximum."""
         return checks.integral_in_range(f"{self.KIND} rate_hz", rate_hz, 1, max_rate_hz)
-
-    def _require(self, allowed: LifecycleState, target: LifecycleState) -> None:
-        if self._lifecycle not in (allowed, target):
-            raise LifecycleError(
-                f"cannot go to {target.value} from {self._lifecycle.value}; "
-                "the order is open, configure, activate, deactivate, close"
-            )
-
-    def _require_open(self) -> None:
-        if self._lifecycle is LifecycleState.CLOSED:
-            raise LifecycleError(f"the {self.KIND} is closed; call open() first")

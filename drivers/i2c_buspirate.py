@@ -96,13 +96,9 @@ class BusPirateI2C:
         self._peripherals = bp.Peripherals(power=power, pullups=pullups, aux=True, cs=True)
         self._lock = threading.Lock()
         self._synced = False
-        self._port: serial.SerialBase | None = open_serial(port, baudrate=baudrate, timeout_s=0)
-        try:
-            with self._lock:
-                self._enter()
-        except BaseException:
-            self._close_port()
-            raise
+        # No I/O here: `open` (or the first transfer, or `with`) opens the port.
+        self._port: serial.SerialBase | None = None
+        self._closed = False
 
     # -- I2CBus --------------------------------------------------------------------------------
     @property
@@ -167,9 +163,32 @@ class BusPirateI2C:
         with self._lock:
             return self._transfer(run)
 
+    def open(self) -> None:
+        """Open the port and enter I2C mode; the first transfer does it if nobody called this.
+        Does nothing if already open; opens again after `close`."""
+        with self._lock:
+            self._closed = False
+            self._ensure_open()
+
+    def _ensure_open(self) -> None:
+        """Under the lock: open the port and enter the mode unless open (or closed by `close`,
+        which a transfer does not undo: `PortNotOpenError`)."""
+        if self._port is not None:
+            return
+        if self._closed:
+            raise PortNotOpenError(f"{self.port_name!r} is closed")
+        self._port = open_serial(self.port_name, baudrate=self.baudrate, timeout_s=0)
+        self._synced = False
+        try:
+            self._enter()
+        except BaseException:
+            self._close_port()
+            raise
+
     def close(self) -> None:
         """Back to the user terminal (0x00, 0x0F), then close the port. Safe to call twice."""
         with self._lock:
+            self._closed = True  # a transfer after this does not reopen
             port = self._port
             if port is None:
                 return
@@ -183,6 +202,7 @@ class BusPirateI2C:
             self._close_port()
 
     def __enter__(self) -> BusPirateI2C:
+        self.open()
         return self
 
     def __exit__(
@@ -236,6 +256,7 @@ class BusPirateI2C:
 
     # -- transfers -----------------------------------------------------------------------------
     def _transfer(self, run: Callable[[], T]) -> T:
+        self._ensure_open()
         if not self._synced:
             self._enter()
         try:

@@ -81,13 +81,9 @@ class UsbIssI2C:
         self._lock = threading.Lock()
         self._synced = False
         self.firmware: int | None = None
-        self._port: serial.SerialBase | None = open_serial(port, baudrate=_LINE_BAUD)
-        try:
-            with self._lock:
-                self._enter()
-        except BaseException:
-            self._close_port()
-            raise
+        # No I/O here: `open` (or the first transfer, or `with`) opens the port.
+        self._port: serial.SerialBase | None = None
+        self._closed = False
 
     # -- I2CBus --------------------------------------------------------------------------------
     @property
@@ -148,9 +144,32 @@ class UsbIssI2C:
                 raise ProtocolError(f"I2C_DIRECT read {header[1]} bytes, asked {count}")
             return self._exchange(b"", count, flush=False)
 
+    def open(self) -> None:
+        """Open the port and enter I2C mode; the first transfer does it if nobody called this.
+        Does nothing if already open; opens again after `close`."""
+        with self._lock:
+            self._closed = False
+            self._ensure_open()
+
+    def _ensure_open(self) -> None:
+        """Under the lock: open the port and enter the mode unless open (or closed by `close`,
+        which a transfer does not undo: `PortNotOpenError`)."""
+        if self._port is not None:
+            return
+        if self._closed:
+            raise PortNotOpenError(f"{self.port_name!r} is closed")
+        self._port = open_serial(self.port_name, baudrate=_LINE_BAUD)
+        self._synced = False
+        try:
+            self._enter()
+        except BaseException:
+            self._close_port()
+            raise
+
     def close(self) -> None:
         """Release IO1 and IO2 (inputs), then close the port. Safe to call twice."""
         with self._lock:
+            self._closed = True  # a transfer after this does not reopen
             if self._port is None:
                 return
             release = iss.set_i2c_mode(self.speed_khz, (iss.IOType.DIGITAL_INPUT,) * 2)
@@ -159,6 +178,7 @@ class UsbIssI2C:
             self._close_port()
 
     def __enter__(self) -> UsbIssI2C:
+        self.open()
         return self
 
     def __exit__(
@@ -203,6 +223,7 @@ class UsbIssI2C:
 
     def _run(self, request: bytes, count: int, valid: Callable[[bytes], bool], what: str) -> bytes:
         """One command: resynchronise first if the last one failed, send, check the answer."""
+        self._ensure_open()
         if not self._synced:
             self._enter()
         try:

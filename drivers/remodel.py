@@ -28,7 +28,6 @@ from graspio.drivers.errors import (
     DeviceFaultError,
     DeviceTimeoutError,
     FrameError,
-    LifecycleError,
     PortNotOpenError,
     ProtocolError,
 )
@@ -40,6 +39,7 @@ from graspio.drivers.interfaces import (
     RemodelRangeStatus,
     RemodelTactileSample,
 )
+from graspio.drivers.lifecycle import LifecycleMachine
 from graspio.drivers.serial_link import open_serial, read_until_deadline, serial_errors
 from graspio.protocols.errors import UnknownMessageError
 from graspio.protocols.remodel import (
@@ -172,7 +172,7 @@ class _RemodelFinger(Generic[SampleT]):
         self.reply_timeout_s = link.reply_timeout_s
         self.open_timeout_s = checks.timeout_s("open_timeout_s", open_timeout_s)
         self._link = link
-        self._lifecycle = LifecycleState.CLOSED
+        self._life = LifecycleMachine(f"the REMODEL finger on {self.port!r}")
         self._board: BoardId | None = None
         self._count = 0
         self._last: SampleT | None = None
@@ -191,7 +191,7 @@ class _RemodelFinger(Generic[SampleT]):
 
     @property
     def lifecycle_state(self) -> LifecycleState:
-        return self._lifecycle
+        return self._life.state
 
     @property
     def board_id(self) -> str | None:
@@ -208,7 +208,7 @@ class _RemodelFinger(Generic[SampleT]):
 
     def open(self) -> None:
         """Open the port and identify the board (``b``, then ``c``); nothing else is sent."""
-        if self._lifecycle is not LifecycleState.CLOSED:
+        if not self._life.is_(LifecycleState.CLOSED):
             return
         self._link.open()
         try:
@@ -217,29 +217,26 @@ class _RemodelFinger(Generic[SampleT]):
         except BaseException:
             self._link.close()
             raise
-        self._lifecycle = LifecycleState.OPEN
+        self._life.advance(LifecycleState.OPEN)
 
     def configure(self) -> None:
-        self._require_open()
-        if self._lifecycle is LifecycleState.OPEN:
-            self._lifecycle = LifecycleState.CONFIGURED
+        self._life.require_open("configure()")
+        if self._life.is_(LifecycleState.OPEN):
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def activate(self) -> None:
+        self._life.require_open("activate()")
         self.configure()
-        self._lifecycle = LifecycleState.ACTIVE
+        self._life.advance(LifecycleState.ACTIVE)
 
     def deactivate(self) -> None:
-        if self._lifecycle is LifecycleState.ACTIVE:
-            self._lifecycle = LifecycleState.CONFIGURED
+        if self._life.is_(LifecycleState.ACTIVE):
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def close(self) -> None:
         """Close the port (the board keeps no state to undo). Safe to call twice."""
-        self._lifecycle = LifecycleState.CLOSED
+        self._life.advance(LifecycleState.CLOSED)
         self._link.close()
-
-    def _require_open(self) -> None:
-        if self._lifecycle is LifecycleState.CLOSED:
-            raise LifecycleError(f"{self.port!r} is not open: call open() first")
 
     def _identify(self) -> BoardId:
         try:
@@ -268,7 +265,7 @@ class _RemodelFinger(Generic[SampleT]):
         return decode_count(data)
 
     def _poll_bytes(self, length: int) -> tuple[bytes, float]:
-        self._require_open()
+        self._life.require_open("poll()")
         return self._link.exchange(POLL_DATA, length, self.reply_timeout_s)
 
 

@@ -32,6 +32,7 @@ from graspio.drivers.interfaces import (
     MoveOutcome,
     MoveResult,
 )
+from graspio.drivers.lifecycle import LifecycleMachine
 from graspio.drivers.modbus_client import MAX_BAUD, ModbusRtuClient
 from graspio.drivers.robotiq_state import (
     checked_force_n,
@@ -102,7 +103,7 @@ class RobotiqGripper:
             self._owns_client = True
         self._default_rSP = self.model.mm_s_to_speed(self.default_speed_mm_s)
         self._default_rFR = self.model.n_to_force(self.default_force_n)
-        self._lifecycle = LifecycleState.CLOSED
+        self._life = LifecycleMachine(f"gripper {self.slave_id}")
         self._last: tuple[RobotiqStatus, GripperState] | None = None
         self._command = RobotiqCommand()
 
@@ -110,7 +111,7 @@ class RobotiqGripper:
 
     @property
     def lifecycle_state(self) -> LifecycleState:
-        return self._lifecycle
+        return self._life.state
 
     @property
     def stroke_mm(self) -> float:
@@ -118,7 +119,7 @@ class RobotiqGripper:
 
     def open(self) -> None:
         """Open the port and check the gripper answers. Nothing moves."""
-        if self._lifecycle is not LifecycleState.CLOSED:
+        if not self._life.is_(LifecycleState.CLOSED):
             return
         self._client.open()
         try:
@@ -129,11 +130,10 @@ class RobotiqGripper:
             if self._owns_client:
                 self._client.close()
             raise
-        self._lifecycle = LifecycleState.OPEN
+        self._life.advance(LifecycleState.OPEN)
 
     def configure(self) -> None:
-        self._require(LifecycleState.OPEN, LifecycleState.CONFIGURED)
-        self._lifecycle = LifecycleState.CONFIGURED
+        self._life.advance(LifecycleState.CONFIGURED)
 
     def activate(self, *, reset: bool = False, timeout_s: float | None = None) -> GripperState:
         """Make the gripper accept motion commands (the manual's activation handshake).
@@ -142,9 +142,9 @@ class RobotiqGripper:
         asks for a fresh activation (which sweeps the jaws). Waits at most ``timeout_s``
         (default ``activation_timeout_s``) for gSTA 3.
         """
-        if self._lifecycle is LifecycleState.OPEN:
+        if self._life.is_(LifecycleState.OPEN):
             self.configure()
-        self._require(LifecycleState.CONFIGURED, LifecycleState.ACTIVE)
+        self._life.check_advance(LifecycleState.ACTIVE)
         bound = checks.timeout_s_or_none("timeout_s", timeout_s) or self.activation_timeout_s
         status, state = self._read_status()
         already = status.gSTA == ActivationStatus.COMPLETED and not (
@@ -152,25 +152,25 @@ class RobotiqGripper:
         )
         if reset or not already:
             state = self._run_activation(bound)
-        self._lifecycle = LifecycleState.ACTIVE
+        self._life.advance(LifecycleState.ACTIVE)
         return state
 
     def deactivate(self) -> None:
         """Stop motion; the gripper stays activated and readable."""
-        if self._lifecycle is LifecycleState.ACTIVE:
+        if self._life.is_(LifecycleState.ACTIVE):
             self.stop()
-            self._lifecycle = LifecycleState.CONFIGURED
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def close(self) -> None:
         """Stop the gripper (rGTO cleared) and close the port. Safe to call twice."""
-        if self._lifecycle is LifecycleState.CLOSED:
+        if self._life.is_(LifecycleState.CLOSED):
             return
         try:
             self._write(replace(self._command, rGTO=0, rATR=0))
         except GraspioError:
             pass  # the link is gone; nothing more can be told to the gripper
         finally:
-            self._lifecycle = LifecycleState.CLOSED
+            self._life.advance(LifecycleState.CLOSED)
             if self._owns_client:
                 self._client.close()
 
@@ -185,7 +185,7 @@ class RobotiqGripper:
 
     def update(self) -> GripperState:
         """Read the status block (one FC04 transaction) and return the snapshot."""
-        self._require_open()
+        self._life.require_open("update()")
         return self._read_status()[1]
 
     @property
@@ -261,7 +261,7 @@ class RobotiqGripper:
 
     def stop(self) -> None:
         """Stop and hold where the jaws are (rGTO cleared; activation kept)."""
-        self._require_open()
+        self._life.require_open("stop()")
         self._write(replace(self._command, rGTO=0, rATR=0))
 
     def wait_for_motion(self, timeout_s: float | None = None) -> MoveResult:
@@ -273,7 +273,7 @@ class RobotiqGripper:
         speed, plus a second.
         """
         timeout_s = checks.timeout_s_or_none("timeout_s", timeout_s)
-        self._require_open()
+        self._life.require_open("wait_for_motion()")
         command = self._command
         if not command.rGTO:
             raise LifecycleError("no move has been commanded")
@@ -299,7 +299,7 @@ class RobotiqGripper:
         Ends in the major fault 0x0F, as on the gripper; `recover` reactivates it.
         """
         timeout_s = checks.timeout_s("timeout_s", timeout_s)
-        self._require_open()
+        self._life.require_open("auto_release()")
         self._write(RobotiqCommand(rACT=1, rATR=1, rARD=int(opening)))
         code = FaultCode.AUTO_RELEASE_COMPLETED
         return self._wait_until(lambda s: s.gFLT == code, timeout_s, f"report {code.name}")[1]
@@ -307,24 +307,14 @@ class RobotiqGripper:
     def recover(self, *, timeout_s: float | None = None) -> GripperState:
         """Clear a latched major fault: reset (rACT 0), then reactivate. The jaws sweep."""
         bound = checks.timeout_s_or_none("timeout_s", timeout_s) or self.activation_timeout_s
-        self._require_open()
+        self._life.require_open("recover()")
         state = self._run_activation(bound)
-        if self._lifecycle is not LifecycleState.CLOSED:
-            self._lifecycle = LifecycleState.ACTIVE
+        if self._life.is_(LifecycleState.OPEN):
+            self._life.advance(LifecycleState.CONFIGURED)
+        self._life.advance(LifecycleState.ACTIVE)
         return state
 
     # -- internals ---------------------------------------------------------------------------
-
-    def _require(self, allowed: LifecycleState, target: LifecycleState) -> None:
-        if self._lifecycle not in (allowed, target):
-            raise LifecycleError(
-                f"cannot go to {target.value} from {self._lifecycle.value}; "
-                "the order is open, configure, activate, deactivate, close"
-            )
-
-    def _require_open(self) -> None:
-        if self._lifecycle is LifecycleState.CLOSED:
-            raise LifecycleError("the gripper is closed; call open() first")
 
     def _read_status(self) -> tuple[RobotiqStatus, GripperState]:
         registers = self._client.read_registers(self.slave_id, STATUS_ADDRESS, 3)
@@ -345,8 +335,7 @@ class RobotiqGripper:
 
     def _fresh_status_for_motion(self) -> tuple[RobotiqStatus, GripperState]:
         """A status read now, checked fit for a motion command; raises instead of moving."""
-        if self._lifecycle is not LifecycleState.ACTIVE:
-            raise NotActiveError(f"gripper {self.slave_id} is not activated; call activate()")
+        self._life.require_active("moving it")
         status, state = self._read_status()
         fault = state.fault
         if fault is not None and (fault.major or fault.code == FaultCode.OVERTEMPERATURE):

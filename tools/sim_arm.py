@@ -20,8 +20,6 @@ from graspio.drivers import checks
 from graspio.drivers.errors import (
     CommandRangeError,
     DeviceTimeoutError,
-    LifecycleError,
-    NotActiveError,
 )
 from graspio.drivers.interfaces import (
     ArmLimits,
@@ -32,6 +30,7 @@ from graspio.drivers.interfaces import (
     Pose,
 )
 from graspio.drivers.interfaces.arm import Vector3
+from graspio.drivers.lifecycle import LifecycleMachine
 from graspio.emulators.world.wrist import SimWrist
 
 T = TypeVar("T")
@@ -74,7 +73,7 @@ class SimArm:
         self._clock = clock
         self._limits = limits
         self._call = run_on_world
-        self._state = LifecycleState.CLOSED
+        self._life = LifecycleMachine("the arm")
         self._ends_at = clock.now()
         """Host-clock time the present motion is planned to end (where waits start polling)."""
 
@@ -82,40 +81,32 @@ class SimArm:
 
     @property
     def lifecycle_state(self) -> LifecycleState:
-        return self._state
+        return self._life.state
 
     def open(self) -> None:
-        if self._state is LifecycleState.CLOSED:
-            self._state = LifecycleState.OPEN
+        if self._life.is_(LifecycleState.CLOSED):
+            self._life.advance(LifecycleState.OPEN)
 
     def configure(self) -> None:
-        self._need(LifecycleState.OPEN, LifecycleState.CONFIGURED)
-        self._state = LifecycleState.CONFIGURED
+        self._life.advance(LifecycleState.CONFIGURED)
 
     def activate(self) -> None:
-        if self._state is LifecycleState.OPEN:
+        if self._life.is_(LifecycleState.OPEN):
             self.configure()
-        self._need(LifecycleState.CONFIGURED, LifecycleState.ACTIVE)
-        self._state = LifecycleState.ACTIVE
+        self._life.advance(LifecycleState.ACTIVE)
 
     def deactivate(self) -> None:
-        if self._state is LifecycleState.ACTIVE:
+        if self._life.is_(LifecycleState.ACTIVE):
             self.stop()
-            self._state = LifecycleState.CONFIGURED
+            self._life.advance(LifecycleState.CONFIGURED)
 
     def close(self) -> None:
-        if self._state is LifecycleState.ACTIVE:
+        if self._life.is_(LifecycleState.ACTIVE):
             self.stop()
-        self._state = LifecycleState.CLOSED
-
-    def _need(self, *states: LifecycleState) -> None:
-        if self._state not in states:
-            wanted = " or ".join(s.value for s in states)
-            raise LifecycleError(f"the arm is {self._state.value}; this needs it {wanted}")
+        self._life.advance(LifecycleState.CLOSED)
 
     def _active(self) -> None:
-        if self._state is not LifecycleState.ACTIVE:
-            raise NotActiveError(f"the arm is {self._state.value}: activate it before moving")
+        self._life.require_active("moving it")
 
     # -- reading ------------------------------------------------------------------------------
 

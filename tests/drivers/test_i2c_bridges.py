@@ -241,8 +241,10 @@ def test_a_silent_bridge_times_out_within_its_bound(make_rig: MakeRig, kind: str
     rig = make_rig(kind)
     rig.tap.mute = True
     start = rig.clock.now()
+    bus = open_bus(kind, rig)
+    assert rig.clock.now() == start  # the constructor does no I/O
     with pytest.raises(DeviceTimeoutError):
-        open_bus(kind, rig)
+        bus.open()
     assert rig.clock.now() - start < 1.0
 
 

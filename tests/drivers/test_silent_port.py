@@ -67,8 +67,7 @@ def silent_port() -> Iterator[SilentPort]:
 
 
 def _first_exchange(driver: Any) -> None:
-    """What each driver does first that needs an answer: open() (the constructor already
-    asked, for the I2C bridges, which raise before this)."""
+    """What each driver does first that needs an answer: open() (no constructor does I/O)."""
     try:
         driver.open()
     finally:
