@@ -95,3 +95,49 @@ def leak_check() -> Iterator[None]:
         problems.append(f"in-process CAN buses not shut down: {[str(b) for b in leaked_buses]}")
     if problems:
         pytest.fail("leak check: " + "; ".join(problems), pytrace=False)
+
+
+# -- the opt-in hardware suite (tests/hardware, README "Checking real hardware") ---------------
+
+HARDWARE_KINDS = (
+    "robotiq",
+    "proximity",
+    "tactile-pads",
+    "remodel-tactile",
+    "remodel-proximity",
+    "buspirate",
+    "usb-iss",
+    "barrett",
+)
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("hardware", "the opt-in hardware suite (pytest -m hardware)")
+    group.addoption("--port", help="the device's serial port, or the Barrett's CAN channel")
+    group.addoption("--device", choices=HARDWARE_KINDS, help="which kind of device is on --port")
+    group.addoption(
+        "--can-interface",
+        default="socketcan",
+        help="python-can interface for --device barrett (socketcan, slcan, ...)",
+    )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """A hardware test runs only with -m hardware, --port and its own --device: it moves real
+    jaws, so it is never picked up by a plain run."""
+    port, device = config.getoption("--port"), config.getoption("--device")
+    chosen = "hardware" in (config.getoption("-m") or "")
+    for item in items:
+        marker = item.get_closest_marker("hardware")
+        if marker is None:
+            continue
+        kind = marker.args[0] if marker.args else None
+        if not chosen:
+            reason = "hardware test: run with -m hardware --port PORT --device KIND"
+        elif port is None:
+            reason = "hardware test: --port PORT is missing (and --device KIND)"
+        elif device != kind:
+            reason = f"hardware test for --device {kind}; --device is {device}"
+        else:
+            continue
+        item.add_marker(pytest.mark.skip(reason=reason))
