@@ -78,6 +78,7 @@ RESPONSE_TIMEOUT_S = 0.1
 """A board answers every command within 20 ms (§2); five times that is the default bound."""
 IDLE_ABANDON_S = 0.005
 """A partial frame that gets no byte for this long is abandoned (§1)."""
+_TIME_EPS_S = 1e-6  # time differences below this are none (the idle rule's 5 ms is 5000 of them)
 _SEQ_BACKWARDS = 0x8000
 
 _REPLY_OF: dict[int, int] = {
@@ -280,8 +281,10 @@ class FramedLink:
         port = self._require_port()
         clock = self._clock
         if self._decoder.buffered:
-            # A partial frame: wake up in time to see whether the line went idle under it.
-            wait_s = min(wait_s, self._last_rx_s + self.idle_abandon_s - clock.now())
+            # A partial frame: wake up in time to see whether the line went idle under it (a wait
+            # the clock cannot resolve is none: 1000 s + 1e-13 s is 1000 s, for ever).
+            until_idle = self._last_rx_s + self.idle_abandon_s - clock.now()
+            wait_s = min(wait_s, until_idle if until_idle > _TIME_EPS_S else 0.0)
         with self._io():
             if wait_s > 0:
                 current = port.timeout
@@ -300,7 +303,7 @@ class FramedLink:
             self._last_rx_s = now
             self._feed(data, now)
             return
-        while self._decoder.buffered and now - self._last_rx_s >= self.idle_abandon_s:
+        while self._decoder.buffered and now - self._last_rx_s >= self.idle_abandon_s - _TIME_EPS_S:
             dropped = self._decoder.abandon_partial()
             if dropped <= 0:
                 break
