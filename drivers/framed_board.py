@@ -163,7 +163,9 @@ class FramedBoard(Generic[SampleT]):
     def _configure_with(self, send: Callable[[], None]) -> None:
         """Refuse outside open/configured, then ``send`` the SET_CONFIGs. Subclasses check
         their new values before and store them only after: a refused call changes nothing."""
-        self._life.check_advance(LifecycleState.CONFIGURED)
+        # A lifecycle step before activate(), refused while streaming (the set_* methods change
+        # one setting then; deactivate() first to configure anew).
+        self._life.require(LifecycleState.OPEN, LifecycleState.CONFIGURED, action="configure()")
         send()
         self._life.advance(LifecycleState.CONFIGURED)
 
