@@ -18,7 +18,12 @@ masses                      finite; objects in (0, `MAX_MASS_KG`] (0 allowed whe
                             wires in (0, `MAX_WIRE_MASS_KG`]
 frictions                   finite, in [0, `MAX_FRICTION`]
 reflectivity, colour        finite, in [0, 1]
+free objects                no two start inside each other: their frames at least a quarter
+                            of the smaller one's smallest part size apart (`_apart`)
 ==========================  =====================================================
+
+The last rule is about time, not numbers: 100 balls started at one point made pybullet's first
+step take 10 s, one C call in which no signal can be served, so the build could not be stopped.
 
 The numbers are generous for a grasping bench (the shipped scenes use at most 6 objects, 3
 wires of 20 segments, 300 mm wires) and small enough that building and settling the largest
@@ -131,5 +136,23 @@ def check_scene(scene: Scene) -> None:
         _angles(f"{source} hand", "rpy_deg", scene.hand.rpy_deg)
     for spec in scene.objects:
         check_object(spec, f"{source} object {spec.name!r}")
+    _apart(source, scene.objects)
     for wire in scene.wires:
         check_wire(wire, f"{source} wire {wire.name!r}")
+
+
+def _apart(source: str, objects: Iterable[ObjectSpec]) -> None:
+    """Refuse two free objects whose frames start within a quarter of the smaller one's smallest
+    part size of each other: one starts inside the other, and the solver's first step would
+    spend seconds pushing them apart (see the module docstring)."""
+    free = [(spec, min(min(part.size_mm) for part in spec.parts)) for spec in objects]
+    free = [(spec, size) for spec, size in free if not spec.fixed]
+    for i, (a, size_a) in enumerate(free):
+        for b, size_b in free[i + 1 :]:
+            apart_mm = math.dist(a.position_mm, b.position_mm)
+            least_mm = min(size_a, size_b) / 4
+            if apart_mm < least_mm:
+                raise SceneError(
+                    f"{source}: objects {a.name!r} and {b.name!r} start inside each other "
+                    f"({apart_mm:.1f} mm apart, less than {least_mm:.1f} mm); move one"
+                )

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from graspio.emulators.world import bh8280_geometry as bh
-from graspio.emulators.world import hande
+from graspio.emulators.world import hande_parts
 from graspio.emulators.world.build import BuiltWorld
 from graspio.emulators.world.engine import GROUP_OBJECT, GROUP_STATIC
 from graspio.emulators.world.hands import HandModel
@@ -112,7 +112,7 @@ def hand_link_names(built: BuiltWorld) -> dict[int, str]:
                 bh.distal_link(f): f"F{f}.distal",
             }
     elif hand.name == "hand-e":
-        for links in hande.LINKS.values():
+        for links in hande_parts.LINKS.values():
             names |= {
                 links.finger: f"{links.name}.finger",
                 links.pad: f"{links.name}.pad",

@@ -272,12 +272,18 @@ def test_the_arm_moves_the_wrist_of_a_realtime_world_from_another_thread() -> No
 
 
 def _large_scene(path: Path) -> None:
-    """A legal scene slow to build (100 overlapping balls, two 1.5 m wires of 200 segments:
-    about 20 s here) with the 2F-85 feeding a Robotiq."""
+    """A legal scene slow to build (100 balls, two 1.5 m wires of 200 segments, at the limits)
+    with the 2F-85 feeding a Robotiq."""
     lines = ['name = "large"', "[hand]", 'model = "2f-85"', "position_mm = [-150, -240, 160]"]
     lines += ["rpy_deg = [180, 0, 0]", "[devices.robotiq]", 'model = "2F-85"']
     for i in range(100):
-        lines += ["[[object]]", f'name = "ball{i}"', "mass_kg = 0.05", "position_mm = [0, 0, 30]"]
+        x, y = (i % 10) * 50 - 225, (i // 10) * 50 - 225  # a grid: none starts inside another
+        lines += [
+            "[[object]]",
+            f'name = "ball{i}"',
+            "mass_kg = 0.05",
+            f"position_mm = [{x}, {y}, 30]",
+        ]
         lines += ["[[object.part]]", 'shape = "sphere"', "size_mm = [40]"]
     for i in range(2):
         lines += ["[[wire]]", f'name = "wire{i}"', "length_mm = 1500", "segments = 200"]
@@ -302,7 +308,7 @@ def test_sigterm_during_a_world_build_ends_it_at_once_and_cleanly(tmp_path: Path
         while said[-1] and "building world large" not in said[-1]:
             said.append(process.stderr.readline())  # other debug lines first, if any
         assert said[-1], f"the daemon ended before its build: {said}"
-        time.sleep(0.5)  # into the build, which takes many seconds more
+        time.sleep(0.1)  # into the build, which takes about a second more
         assert process.poll() is None
         process.send_signal(signal.SIGTERM)
         out, err = process.communicate(timeout=2.0)  # the issue's bound

@@ -125,7 +125,7 @@ def test_an_interrupted_experiment_keeps_its_finished_trials(
     assert {(r["config"], r["index"], r["reactive"]) for r in kept} == {
         (r["config"], r["index"], r["reactive"]) for r in journaled
     }
-    assert "--resume" in err.splitlines()[-2]
+    assert "--resume runs the rest" in err.splitlines()[-1]
     assert json.loads(out)["interrupted"] is True
 
 

@@ -27,7 +27,7 @@ def _ball(i: int, **overrides: Any) -> dict[str, Any]:
     raw: dict[str, Any] = {
         "name": f"ball{i}",
         "mass_kg": 0.05,
-        "position_mm": [0, 0, 30],
+        "position_mm": [(i % 10) * 50 - 225, (i // 10) * 50 - 225, 30],  # a grid, 50 mm apart
         "part": [{"shape": "sphere", "size_mm": [40]}],
     }
     raw.update(overrides)
@@ -116,6 +116,18 @@ def _connected() -> set[int]:
     return {i for i in range(64) if pybullet.getConnectionInfo(physicsClientId=i)["isConnected"]}
 
 
+def test_free_objects_that_start_inside_each_other_are_refused() -> None:
+    # 100 balls at one point made pybullet's first step take 10 s, in which no signal is served.
+    with pytest.raises(SceneError, match=r"'ball0' and 'ball1' start inside each other"):
+        parse_scene(
+            {"object": [_ball(0, position_mm=[0, 0, 30]), _ball(1, position_mm=[3, 0, 30])]}
+        )
+    # Touching, stacked, or fixed inside a fixed one is fine.
+    parse_scene({"object": [_ball(0, position_mm=[0, 0, 30]), _ball(1, position_mm=[0, 0, 70])]})
+    fixed = {"fixed": True, "mass_kg": 0, "position_mm": [0, 0, 30]}
+    parse_scene({"object": [_ball(0, **fixed), _ball(1, **fixed)]})
+
+
 def test_every_legal_scene_at_the_limits_parses() -> None:
     wires = [_wire(i, segments=MAX_WIRE_SEGMENTS) for i in range(2)]
     wires[0]["length_mm"] = MAX_WIRE_LENGTH_MM
@@ -125,7 +137,7 @@ def test_every_legal_scene_at_the_limits_parses() -> None:
 
 @pytest.mark.parametrize("as_event", [True, False])
 def test_a_cancelled_build_stops_soon_and_leaves_no_pybullet_client(as_event: bool) -> None:
-    # Many overlapping balls and two long wires: slow to build and to settle, yet legal.
+    # A hundred balls and two long wires at the limits: slow to build and to settle, yet legal.
     data = {
         "object": [_ball(i) for i in range(MAX_OBJECTS)],
         "wire": [_wire(i, segments=MAX_WIRE_SEGMENTS, length_mm=1500) for i in range(2)],
