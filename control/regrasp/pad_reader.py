@@ -139,7 +139,9 @@ class PadReader:
             if refused:
                 self.stale_refused += refused
                 self.oldest_refused_s = max(self.oldest_refused_s, oldest_s)
-                _log.info(
+                # Frames of unknown age only (the first reads after a backlog) are routine.
+                _log.log(
+                    logging.INFO if oldest_s > 0.0 else logging.DEBUG,
                     "refused %d tactile frames older than %s or of unknown age (the oldest "
                     "known %s) while reading %s",
                     refused,
