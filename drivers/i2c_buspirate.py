@@ -24,9 +24,7 @@ to its user terminal with its power supply and pins off, as after power-up.
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
-from types import TracebackType
 from typing import TypeVar
 
 import serial
@@ -37,12 +35,11 @@ from graspio.drivers.errors import (
     DeviceTimeoutError,
     GraspioError,
     I2CNackError,
-    PortNotOpenError,
     ProtocolError,
 )
 from graspio.drivers.interfaces import Clock
+from graspio.drivers.serial_bridge import SerialBridge
 from graspio.drivers.serial_link import (
-    close_quietly,
     open_serial,
     read_until_deadline,
     serial_errors,
@@ -70,7 +67,7 @@ def _read_request(address: int, count: int) -> bytes:
     return bp.write_then_read(bytes((bp.address_byte(address, True),)), count)
 
 
-class BusPirateI2C:
+class BusPirateI2C(SerialBridge):
     """``BusPirateI2C("/dev/ttyUSB0")``: open, enter binary I2C mode, serve `I2CBus` calls."""
 
     def __init__(
@@ -88,17 +85,12 @@ class BusPirateI2C:
         response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
         checks.integral_in_range("baudrate", baudrate, 1, 12_000_000)
         self._speed_command = bp.speed_command(speed_khz)  # CommandRangeError before any I/O
-        self.port_name = port
+        super().__init__(port)
         self.speed_khz = speed_khz
         self.baudrate = baudrate
         self.response_timeout_s = response_timeout_s
         self._clock: Clock = clock or REAL_CLOCK
         self._peripherals = bp.Peripherals(power=power, pullups=pullups, aux=True, cs=True)
-        self._lock = threading.Lock()
-        self._synced = False
-        # No I/O here: `open` (or the first transfer, or `with`) opens the port.
-        self._port: serial.SerialBase | None = None
-        self._closed = False
 
     # -- I2CBus --------------------------------------------------------------------------------
     @property
@@ -163,27 +155,8 @@ class BusPirateI2C:
         with self._lock:
             return self._transfer(run)
 
-    def open(self) -> None:
-        """Open the port and enter I2C mode; the first transfer does it if nobody called this.
-        Does nothing if already open; opens again after `close`."""
-        with self._lock:
-            self._closed = False
-            self._ensure_open()
-
-    def _ensure_open(self) -> None:
-        """Under the lock: open the port and enter the mode unless open (or closed by `close`,
-        which a transfer does not undo: `PortNotOpenError`)."""
-        if self._port is not None:
-            return
-        if self._closed:
-            raise PortNotOpenError(f"{self.port_name!r} is closed")
-        self._port = open_serial(self.port_name, baudrate=self.baudrate, timeout_s=0)
-        self._synced = False
-        try:
-            self._enter()
-        except BaseException:
-            self._close_port()
-            raise
+    def _open_port(self) -> serial.SerialBase:
+        return open_serial(self.port_name, baudrate=self.baudrate, timeout_s=0)
 
     def close(self) -> None:
         """Back to the user terminal (0x00, 0x0F), then close the port. Safe to call twice."""
@@ -200,18 +173,6 @@ class BusPirateI2C:
             except GraspioError:
                 pass  # the bridge is gone: nothing left to tidy
             self._close_port()
-
-    def __enter__(self) -> BusPirateI2C:
-        self.open()
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- the handshake -------------------------------------------------------------------------
     def _enter(self) -> None:
@@ -335,12 +296,3 @@ class BusPirateI2C:
 
     def _read_exact(self, port: serial.SerialBase, count: int, deadline: float) -> bytes:
         return read_until_deadline(port, count, deadline, self._clock, self.response_timeout_s)
-
-    def _live(self) -> serial.SerialBase:
-        if self._port is None:
-            raise PortNotOpenError(f"{self.port_name!r} is closed")
-        return self._port
-
-    def _close_port(self) -> None:
-        port, self._port = self._port, None
-        close_quietly(port, self.port_name)

@@ -26,9 +26,7 @@ command that is not answered within ``response_timeout_s`` plus its bus time rai
 from __future__ import annotations
 
 import contextlib
-import threading
 from collections.abc import Callable
-from types import TracebackType
 
 import serial
 from graspio.drivers import checks
@@ -39,12 +37,11 @@ from graspio.drivers.errors import (
     DeviceTimeoutError,
     GraspioError,
     I2CNackError,
-    PortNotOpenError,
     ProtocolError,
 )
 from graspio.drivers.interfaces import Clock
+from graspio.drivers.serial_bridge import SerialBridge
 from graspio.drivers.serial_link import (
-    close_quietly,
     open_serial,
     read_until_deadline,
     serial_errors,
@@ -59,7 +56,7 @@ MAX_WRITE = 2 + iss.AD2_MAX_WRITE
 _LINE_BAUD = 9600  # a CDC device ignores it; the usb_iss library opens at 9600
 
 
-class UsbIssI2C:
+class UsbIssI2C(SerialBridge):
     """``UsbIssI2C("/dev/ttyACM0")``: open, set I2C mode, serve `I2CBus` calls."""
 
     def __init__(
@@ -73,17 +70,12 @@ class UsbIssI2C:
         speed_khz = checks.integral_in_range("speed_khz", speed_khz, 1, 1000)
         response_timeout_s = checks.timeout_s("response_timeout_s", response_timeout_s)
         self._mode = iss.i2c_mode(speed_khz)  # CommandRangeError before any I/O
-        self.port_name = port
+        super().__init__(port)
         self.speed_khz = speed_khz
         self.response_timeout_s = response_timeout_s
         self._clock: Clock = clock or REAL_CLOCK
         self._levels = 0b11  # IO1, IO2 high
-        self._lock = threading.Lock()
-        self._synced = False
         self.firmware: int | None = None
-        # No I/O here: `open` (or the first transfer, or `with`) opens the port.
-        self._port: serial.SerialBase | None = None
-        self._closed = False
 
     # -- I2CBus --------------------------------------------------------------------------------
     @property
@@ -144,27 +136,8 @@ class UsbIssI2C:
                 raise ProtocolError(f"I2C_DIRECT read {header[1]} bytes, asked {count}")
             return self._exchange(b"", count, flush=False)
 
-    def open(self) -> None:
-        """Open the port and enter I2C mode; the first transfer does it if nobody called this.
-        Does nothing if already open; opens again after `close`."""
-        with self._lock:
-            self._closed = False
-            self._ensure_open()
-
-    def _ensure_open(self) -> None:
-        """Under the lock: open the port and enter the mode unless open (or closed by `close`,
-        which a transfer does not undo: `PortNotOpenError`)."""
-        if self._port is not None:
-            return
-        if self._closed:
-            raise PortNotOpenError(f"{self.port_name!r} is closed")
-        self._port = open_serial(self.port_name, baudrate=_LINE_BAUD)
-        self._synced = False
-        try:
-            self._enter()
-        except BaseException:
-            self._close_port()
-            raise
+    def _open_port(self) -> serial.SerialBase:
+        return open_serial(self.port_name, baudrate=_LINE_BAUD)
 
     def close(self) -> None:
         """Release IO1 and IO2 (inputs), then close the port. Safe to call twice."""
@@ -176,18 +149,6 @@ class UsbIssI2C:
             with contextlib.suppress(GraspioError):  # a bridge gone or silent: nothing to tidy
                 self._exchange(release, 2)
             self._close_port()
-
-    def __enter__(self) -> UsbIssI2C:
-        self.open()
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- internals -----------------------------------------------------------------------------
     def _enter(self) -> None:
@@ -259,15 +220,6 @@ class UsbIssI2C:
                     f" in {bound:.3g} s"
                 )
         return data
-
-    def _live(self) -> serial.SerialBase:
-        if self._port is None:
-            raise PortNotOpenError(f"{self.port_name!r} is closed")
-        return self._port
-
-    def _close_port(self) -> None:
-        port, self._port = self._port, None
-        close_quietly(port, self.port_name)
 
 
 def _direct_error(code: int) -> str:
